@@ -1,0 +1,112 @@
+"""What is installed: solver executables and library versions (for `grainflow check` and manifests)."""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import platform
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import asdict, dataclass, field
+from typing import Optional
+
+import orchestrator
+
+LIGGGHTS_EXECUTABLE = "liggghts"
+DEBIAN_PACKAGES = "liggghts python3-dolfinx python3-petsc4py python3-numba openmpi-bin"
+
+
+@dataclass(frozen=True)
+class Component:
+    """One dependency: whether it was found, its version and where."""
+
+    name: str
+    found: bool
+    version: Optional[str] = None
+    location: Optional[str] = None
+    hint: Optional[str] = None
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Everything `grainflow check` reports."""
+
+    grainflow: str
+    python: str
+    platform: str
+    host: str
+    components: list[Component] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return all(c.found for c in self.components)
+
+    def versions(self) -> dict[str, Optional[str]]:
+        return {c.name: c.version for c in self.components}
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["ok"] = self.ok
+        return data
+
+
+def _module(name: str, dist: str) -> Component:
+    try:
+        module = importlib.import_module(name)
+    except Exception as exc:  # an import can fail with anything (ABI errors included)
+        return Component(name, False, hint=f"install {dist} ({type(exc).__name__}: {exc})")
+    version = getattr(module, "__version__", None)
+    return Component(name, True, str(version) if version else None, getattr(module, "__file__", None))
+
+
+def liggghts_component() -> Component:
+    """Locate ``liggghts`` and read its version banner."""
+    path = shutil.which(LIGGGHTS_EXECUTABLE)
+    if path is None:
+        return Component("liggghts", False, hint="apt-get install liggghts (or: make demo)")
+    try:
+        banner = subprocess.run(
+            [path, "-h"], capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL
+        ).stdout
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return Component("liggghts", False, location=path, hint=f"cannot run {path}: {exc}")
+    match = re.search(r"Version\s+LIGGGHTS-\w+\s+([\d.]+)", banner)
+    return Component("liggghts", True, match.group(1) if match else None, path)
+
+
+def mpi_component() -> Component:
+    """Locate ``mpirun`` and read its version."""
+    path = shutil.which("mpirun")
+    if path is None:
+        return Component("mpi", False, hint="apt-get install openmpi-bin")
+    out = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=30).stdout
+    match = re.search(r"\(Open MPI\)\s+([\d.]+)", out) or re.search(r"([\d]+\.[\d.]+)", out)
+    return Component("mpi", True, match.group(1) if match else None, path)
+
+
+@functools.lru_cache(maxsize=1)
+def detect() -> Environment:
+    """Probe the machine once per process."""
+    components = [
+        liggghts_component(),
+        mpi_component(),
+        _module("dolfinx", "python3-dolfinx (Debian); not usable from PyPI"),
+        _module("petsc4py", "python3-petsc4py (Debian)"),
+        _module("numba", "python3-numba (Debian)"),
+        _module("numpy", "numpy"),
+        _module("scipy", "scipy"),
+    ]
+    return Environment(
+        grainflow=orchestrator.__version__,
+        python=platform.python_version(),
+        platform=platform.platform(),
+        host=platform.node(),
+        components=components,
+    )
+
+
+def python_executable() -> str:
+    """The interpreter running grainflow (MPI ranks of the FEM engine reuse it)."""
+    return sys.executable

@@ -1,0 +1,109 @@
+"""Run one scene end to end: check → run directory → engine → metrics and manifest.
+
+This is the single path every caller takes (CLI, studies, tests), so every run directory has the
+same layout and every failure the same shape: status ``failed`` with the error in the manifest,
+and whatever the engine completed left on disk.
+"""
+
+from __future__ import annotations
+
+import resource
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+import orchestrator
+from orchestrator.engines import RunOptions, get_engine
+from orchestrator.environment import detect
+from orchestrator.errors import GrainflowError, SolverError
+from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, STATUS_RUNNING, RunDirectory, utc_now
+from orchestrator.scene import Scene
+
+DEFAULT_RESULTS_ROOT = Path("results")
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Where a run lives, how it ended and its metrics."""
+
+    run_dir: Path
+    status: str
+    metrics: dict[str, Any]
+    cached: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.metrics, "run_dir": str(self.run_dir), "status": self.status, "cached": self.cached}
+
+
+def _cpu_seconds() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def _versions() -> dict[str, Optional[str]]:
+    env = detect()
+    return {"grainflow": orchestrator.__version__, "python": env.python, **env.versions()}
+
+
+def execute(
+    scene: Scene,
+    results_root: str | Path = DEFAULT_RESULTS_ROOT,
+    options: RunOptions = RunOptions(),
+    force: bool = False,
+) -> RunResult:
+    """Run ``scene`` into ``results_root/<name>-<hash>``; reuse a complete earlier run unless ``force``.
+
+    Raises the engine's :class:`~orchestrator.errors.GrainflowError` after recording it.
+    """
+    engine = get_engine(scene.engine)
+    engine.check(scene)  # bad input never creates a run directory
+    run = RunDirectory(results_root, scene)
+    if run.is_complete() and not force:
+        return RunResult(run.path, STATUS_OK, run.read_metrics() or {}, cached=True)
+
+    run.path.mkdir(parents=True, exist_ok=True)
+    run.metrics_path.unlink(missing_ok=True)  # metrics of an older attempt must not look current
+    run.write_scene()
+    env = detect()
+    manifest: dict[str, Any] = {
+        "scene_hash": run.hash,
+        "scene_name": scene.name,
+        "engine": scene.engine,
+        "versions": _versions(),
+        "host": env.host,
+        "platform": env.platform,
+        "np": options.np,
+        "start_time": utc_now(),
+        "status": STATUS_RUNNING,
+    }
+    run.write_manifest(manifest)
+    wall0, cpu0 = time.perf_counter(), _cpu_seconds()
+
+    def finish(status: str, error: Optional[str] = None) -> None:
+        manifest.update(
+            status=status,
+            end_time=utc_now(),
+            wall_seconds=round(time.perf_counter() - wall0, 3),
+            cpu_seconds=round(_cpu_seconds() - cpu0, 3),
+        )
+        if error is not None:
+            manifest["error"] = error
+        run.write_manifest(manifest)
+
+    try:
+        metrics = engine.run(scene, run, options)
+    except GrainflowError as exc:
+        finish(STATUS_FAILED, str(exc))
+        raise
+    except KeyboardInterrupt:
+        finish(STATUS_FAILED, "interrupted by the user")
+        raise
+    except Exception as exc:  # an engine bug: record it, then let it surface
+        finish(STATUS_FAILED, "".join(traceback.format_exception(exc)))
+        raise SolverError(f"engine '{scene.engine}' crashed: {type(exc).__name__}: {exc}") from exc
+    run.write_metrics(metrics)
+    finish(STATUS_OK)
+    return RunResult(run.path, STATUS_OK, metrics)

@@ -1,0 +1,1 @@
+"""I/O helpers: atomic writes, run directories and manifests, solver output readers."""

@@ -1,0 +1,116 @@
+"""The run directory: one folder per validated scene, named by its content hash.
+
+Layout::
+
+    <name>-<hash>/
+        scene.toml       normalised scene (defaults filled in)
+        manifest.json    versions, host, times, status ok/failed/running and the error
+        metrics.json     summary numbers of the run
+        tables/          CSV tables
+        figures/         PNG figures
+        logs/            solver logs
+        work/            engine inputs and raw outputs (decks, meshes, dumps, fields)
+
+Every file is written atomically, so a file that exists is complete.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from pathlib import Path
+from typing import Any, Optional
+
+import pandas as pd
+
+from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
+from orchestrator.scene import Scene, run_directory_name, scene_hash, scene_to_toml
+
+STATUS_RUNNING = "running"
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+
+
+def utc_now() -> str:
+    """ISO-8601 time stamp in UTC, to the second."""
+    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+
+
+class RunDirectory:
+    """Files of one run; engines write through it so that every write is atomic."""
+
+    def __init__(self, root: str | Path, scene: Scene) -> None:
+        self.scene = scene
+        self.path = Path(root) / run_directory_name(scene)
+        self.hash = scene_hash(scene)
+
+    # paths ---------------------------------------------------------------------------------
+    @property
+    def manifest_path(self) -> Path:
+        return self.path / "manifest.json"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.path / "metrics.json"
+
+    def subdir(self, name: str) -> Path:
+        """``tables``, ``figures``, ``logs`` or ``work``, created on first use."""
+        folder = self.path / name
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+
+    @property
+    def work(self) -> Path:
+        return self.subdir("work")
+
+    @property
+    def logs(self) -> Path:
+        return self.subdir("logs")
+
+    @property
+    def figures(self) -> Path:
+        return self.subdir("figures")
+
+    @property
+    def tables(self) -> Path:
+        return self.subdir("tables")
+
+    # writes --------------------------------------------------------------------------------
+    def write_scene(self) -> Path:
+        return atomic_write_text(self.path / "scene.toml", scene_to_toml(self.scene))
+
+    def write_manifest(self, manifest: dict[str, Any]) -> Path:
+        return atomic_write_json(self.manifest_path, manifest)
+
+    def write_metrics(self, metrics: dict[str, Any]) -> Path:
+        return atomic_write_json(self.metrics_path, metrics)
+
+    def write_table(self, name: str, frame: pd.DataFrame, folder: Optional[str] = "tables") -> Path:
+        """Write ``frame`` as ``<folder>/<name>.csv`` (full float precision)."""
+        target = (self.subdir(folder) if folder else self.path) / f"{name}.csv"
+        text = frame.to_csv(index=False, float_format="%.17g")
+        return atomic_write_text(target, text)
+
+    def save_figure(self, name: str, figure: Any) -> Path:
+        """Save a matplotlib figure as ``figures/<name>.png``."""
+        target = self.figures / f"{name}.png"
+        atomic_write(target, lambda handle: figure.savefig(handle, format="png", dpi=120))
+        return target
+
+    # reads ---------------------------------------------------------------------------------
+    def read_manifest(self) -> Optional[dict[str, Any]]:
+        try:
+            return json.loads(self.manifest_path.read_text())
+        except (FileNotFoundError, json.JSONDecodeError):
+            return None
+
+    def read_metrics(self) -> Optional[dict[str, Any]]:
+        try:
+            return json.loads(self.metrics_path.read_text())
+        except (FileNotFoundError, json.JSONDecodeError):
+            return None
+
+    def is_complete(self) -> bool:
+        """A finished, successful run whose metrics are on disk."""
+        manifest = self.read_manifest()
+        return bool(manifest and manifest.get("status") == STATUS_OK and self.read_metrics() is not None)

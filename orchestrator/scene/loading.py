@@ -1,0 +1,136 @@
+"""Reading scenes: TOML → dict → ``--set`` overrides → validated :class:`Scene`.
+
+Every problem becomes one line naming the field path, the value and the allowed range; all lines
+are raised together as one :class:`~orchestrator.errors.InputError` (CLI exit code 2).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import tomllib
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import tomli_w
+from pydantic import BaseModel, ValidationError
+
+from orchestrator.errors import InputError
+from orchestrator.scene.model import Scene, geometry_models, section_models
+
+HASH_LENGTH = 12
+
+
+def load_scene(path: str | Path, overrides: Iterable[str] = ()) -> Scene:
+    """Read and validate the scene at ``path``, applying ``key.path=value`` overrides."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"scene file {path}: not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
+    return scene_from_dict(apply_overrides(raw, overrides), source=str(path))
+
+
+def scene_from_dict(raw: Mapping[str, Any], source: str = "<scene>") -> Scene:
+    """Validate a plain dict (as parsed from TOML) into a :class:`Scene`."""
+    try:
+        return Scene.model_validate(dict(raw))
+    except ValidationError as exc:
+        lines = [line for err in exc.errors() for line in _describe(err, raw)]
+        raise InputError(f"invalid scene {source}:\n  " + "\n  ".join(lines)) from None
+
+
+def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """Return a copy of ``raw`` with each ``dotted.key=value`` set (value parsed as TOML)."""
+    result = copy.deepcopy(dict(raw))
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--set {item!r}: expected dotted.key=value, e.g. material.friction=0.3")
+        value = _parse_value(text.strip())
+        node = result
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise InputError(f"--set {item!r}: '{part}' is a value, not a section")
+            node = child
+        node[parts[-1]] = value
+    return result
+
+
+def _parse_value(text: str) -> Any:
+    """TOML literal if it parses (numbers, booleans, arrays, quoted strings), else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _describe(err: Mapping[str, Any], raw: Mapping[str, Any]) -> list[str]:
+    """Turn one pydantic error into message lines 'path = value: what is allowed'."""
+    loc = [str(p) for p in err["loc"]]
+    # Discriminated unions insert the tag ('silo') into the location: drop it.
+    if len(loc) >= 2 and loc[0] == "geometry" and loc[1] in geometry_models():
+        loc.pop(1)
+    path = ".".join(loc)
+    kind = err["type"]
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    if kind == "value_error" and not loc:
+        return msg.splitlines()  # cross-field problems already carry their paths
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(loc[:-1], raw)
+        hint = f" (allowed keys here: {', '.join(allowed)})" if allowed else ""
+        return [f"{path}: unknown key{hint}"]
+    if kind == "missing":
+        return [f"{path}: required field is missing"]
+    if kind in ("union_tag_invalid", "union_tag_not_found"):
+        return [f"{path}.kind: must be one of {', '.join(geometry_models())}"]
+    if kind == "literal_error":
+        return [f"{path} = {err.get('input')!r}: {msg}"]
+    return [f"{path} = {err.get('input')!r}: {msg}"]
+
+
+def _allowed_keys(loc: list[str], raw: Mapping[str, Any]) -> list[str]:
+    model: type[BaseModel] | None
+    if not loc:
+        model = Scene
+    elif loc[0] == "geometry":
+        geo = raw.get("geometry", {})
+        model = geometry_models().get(geo.get("kind", "")) if isinstance(geo, dict) else None
+    else:
+        model = section_models().get(loc[-1])
+    return list(model.model_fields) if model is not None else []
+
+
+# --------------------------------------------------------------------------- normal form, hash
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """The scene as plain data with every default filled in (None values dropped)."""
+    return _drop_none(scene.model_dump(mode="json"))
+
+
+def scene_to_toml(scene: Scene) -> str:
+    """The normalised scene: the same content always gives the same text."""
+    return tomli_w.dumps(scene_to_dict(scene))
+
+
+def scene_hash(scene: Scene) -> str:
+    """Content hash of the validated scene (defaults included), ``HASH_LENGTH`` hex digits."""
+    canonical = json.dumps(scene_to_dict(scene), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()[:HASH_LENGTH]
+
+
+def run_directory_name(scene: Scene) -> str:
+    """``<name>-<hash>``: the same scene always maps to the same directory."""
+    return f"{scene.name}-{scene_hash(scene)}"
+
+
+def _drop_none(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _drop_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_drop_none(v) for v in value]
+    return value

@@ -1,0 +1,368 @@
+"""The typed scene model: a TOML file validated into frozen pydantic objects.
+
+SI units throughout (m, kg, s, Pa). A scene names its engine, its geometry, its material, the
+effects it simulates and the outputs it wants; everything a solver needs is derived from these
+(see :mod:`orchestrator.scene.derived`). Validation happens here, before any solver starts.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Optional, Union
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+
+from orchestrator.scene.effects import Effect, Output, rule_violations
+
+
+# --------------------------------------------------------------------------- bounded numbers
+def _interval_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    left = "(" if lo_open or lo is None else "["
+    right = ")" if hi_open or hi is None else "]"
+    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+def _bounded(
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+):
+    """A float type whose error message states the whole allowed interval (and its unit)."""
+    text = _interval_text(lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
+
+    def check(value: float) -> float:
+        inside = math.isfinite(value)
+        if lo is not None:
+            inside = inside and (value > lo if lo_open else value >= lo)
+        if hi is not None:
+            inside = inside and (value < hi if hi_open else value <= hi)
+        if not inside:
+            raise ValueError(f"must be in {text}")
+        return value
+
+    return Annotated[float, AfterValidator(check)]
+
+
+Positive = _bounded(0.0, None, lo_open=True)
+Length = _bounded(0.0, None, lo_open=True, unit="m")
+NonNegative = _bounded(0.0, None)
+FrictionCoefficient = _bounded(0.0, 10.0)
+
+#: Velocity-Verlet on a linear spring is stable for ω dt < 2, with ω ≈ π / t_c: dt/t_c < 2/π.
+VERLET_STABILITY_FRACTION = 2.0 / math.pi
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+# --------------------------------------------------------------------------- material
+class Material(_Strict):
+    """Grains and their contact law (thesis §2.4) and, for the continuum, the µ(I) law (§4)."""
+
+    diameter: Length = Field(description="grain diameter d [m]")
+    density: _bounded(0.0, None, lo_open=True, unit="kg/m³") = Field(
+        2500.0, description="solid density ρ_s [kg/m³]"
+    )
+    restitution: _bounded(0.0, 1.0, lo_open=True) = Field(
+        0.885, description="normal coefficient of restitution e_n (grain–grain)"
+    )
+    contact_time: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+        None, description="binary grain–grain collision time t_c [s]; give this or stiffness"
+    )
+    stiffness: Optional[_bounded(0.0, None, lo_open=True, unit="N/m")] = Field(
+        None, description="normal spring stiffness k_n [N/m]; give this or contact_time"
+    )
+    stiffness_ratio: _bounded(0.0, 1.0, lo_open=True) = Field(
+        2.0 / 7.0, description="k_t / k_n (thesis default 2/7, bound eq. 2.12)"
+    )
+    tangential_damping: NonNegative = Field(
+        0.0, description="γ_t as a fraction of γ_n (thesis: 0)"
+    )
+    friction: FrictionCoefficient = Field(0.5, description="grain–grain Coulomb µ")
+    wall_friction: FrictionCoefficient = Field(0.5, description="grain–wall Coulomb µ_wall")
+    rolling_friction: FrictionCoefficient = Field(0.0, description="rolling friction µ_r")
+    contact_model: Literal["hooke", "hertz"] = "hooke"
+    youngs_modulus: Optional[_bounded(0.0, None, lo_open=True, unit="Pa")] = None
+    poisson_ratio: _bounded(0.0, 0.5, hi_open=True) = 0.3
+
+
+
+class Rheology(_Strict):
+    """µ(I) law (thesis eq. 4.4); defaults are the glass beads of the thesis."""
+
+    model: Literal["mu_i", "newtonian"] = "mu_i"
+    mu_s: _bounded(0.0, 5.0, lo_open=True) = 0.3819
+    mu_2: _bounded(0.0, 5.0, lo_open=True) = 0.6435
+    I0: _bounded(0.0, None, lo_open=True) = 0.279
+    packing_fraction: _bounded(0.0, 0.74048, lo_open=True) = Field(
+        0.6, description="φ = ρ/ρ_s, bulk over solid density (at most the FCC packing 0.7405)"
+    )
+    viscosity: Optional[_bounded(0.0, None, lo_open=True, unit="Pa s")] = Field(
+        None, description="dynamic viscosity for the Newtonian check [Pa s]"
+    )
+
+
+# --------------------------------------------------------------------------- geometries
+class SiloGeometry(_Strict):
+    """Box silo L_x × L_y × L_z with a rectangular orifice L_tx × L_ty in the floor (§3.3)."""
+
+    kind: Literal["silo"] = "silo"
+    width_x: Length = Field(description="L_x [m]")
+    width_y: Length = Field(description="L_y [m]")
+    height: Length = Field(description="L_z [m]")
+    orifice_x: Length = Field(description="orifice width along x, L_tx [m]")
+    orifice_y: Length = Field(description="orifice width along y, L_ty [m]")
+    orifice_center: Optional[tuple[float, float]] = Field(
+        None, description="(x, y) of the orifice centre [m]; default: centre of the floor"
+    )
+    fill_height: Optional[Length] = Field(None, description="fill height H [m]")
+    n_grains: Optional[Annotated[int, Field(ge=1, le=10_000_000)]] = Field(
+        None, description="number of grains N (instead of fill_height)"
+    )
+    periodic_x: bool = False
+    periodic_y: bool = False
+
+    @property
+    def center(self) -> tuple[float, float]:
+        if self.orifice_center is not None:
+            return self.orifice_center
+        return (self.width_x / 2.0, self.width_y / 2.0)
+
+
+class CollisionGeometry(_Strict):
+    """A binary collision: two grains head-on, or one grain on a flat wall (§2.4)."""
+
+    kind: Literal["collision"] = "collision"
+    impact_velocity: _bounded(0.0, 100.0, lo_open=True, unit="m/s") = 0.1
+    target: Literal["grain", "wall"] = "grain"
+
+
+class ChannelGeometry(_Strict):
+    """A 2-D channel of height H: Couette, Poiseuille or the thesis's inlet channel (§4–5)."""
+
+    kind: Literal["channel"] = "channel"
+    flow: Literal["couette", "poiseuille", "inlet"]
+    height: Length = Field(description="channel height H [m]")
+    length: Optional[Length] = Field(None, description="channel length L_x [m] (inlet: 3 H)")
+    pressure: _bounded(0.0, None, lo_open=True, unit="Pa") = Field(
+        1000.0, description="confining pressure P0 at the top [Pa]"
+    )
+    plate_velocity: Optional[_bounded(0.0, None, unit="m/s")] = Field(
+        None, description="Couette: top plate velocity U0 [m/s]"
+    )
+    pressure_gradient: Optional[_bounded(None, 0.0, unit="Pa/m")] = Field(
+        None, description="Poiseuille: driving gradient K = dp/dx < 0 [Pa/m]"
+    )
+    inflow_velocity: Optional[_bounded(0.0, None, unit="m/s")] = Field(
+        None, description="inlet: maximum of the parabolic inflow U_max [m/s]"
+    )
+
+
+Geometry = Annotated[
+    Union[SiloGeometry, CollisionGeometry, ChannelGeometry], Field(discriminator="kind")
+]
+
+
+# --------------------------------------------------------------------------- numerics
+class Regularisation(_Strict):
+    """How |γ̇| → 0 is kept finite in η = µ(I) P / |γ̇| (PHYSICS.md §3).
+
+    ``delta`` and ``gamma_min`` are dimensionless, in units of the flow's shear-rate scale.
+    """
+
+    kind: Literal["sqrt", "floor", "clip", "partial"] = "sqrt"
+    delta: _bounded(0.0, 10.0, lo_open=True) = 1e-6
+    gamma_min: _bounded(0.0, 10.0, lo_open=True) = 1e-5
+    eta_max: Optional[_bounded(0.0, None, lo_open=True)] = None
+
+
+class Numerics(_Strict):
+    """Discretisation and solver controls; fields unused by the scene's engine are ignored."""
+
+    time_step_fraction: _bounded(0.0, VERLET_STABILITY_FRACTION, lo_open=True, hi_open=True) = (
+        Field(0.02, description="DEM time step as a fraction of t_c (Verlet stability: < 2/π)")
+    )
+    duration: _bounded(0.0, 1e4, lo_open=True, unit="s") = Field(
+        0.2, description="simulated time after settling / opening [s]"
+    )
+    settle_time: NonNegative = Field(0.05, description="DEM settling time before opening [s]")
+    output_interval: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+        None, description="sampling interval of the requested outputs [s]; default: engine's"
+    )
+    cells: Annotated[int, Field(ge=2, le=100_000)] = Field(64, description="FEM cells across H")
+    cells_x: Optional[Annotated[int, Field(ge=1, le=100_000)]] = None
+    element_degree: Annotated[int, Field(ge=1, le=4)] = 2
+    reduction: Literal["1d", "2d"] = Field(
+        "1d", description="fully developed flows: 1-D cross-section or full 2-D domain"
+    )
+    stress_divergence: Literal["full", "thesis"] = Field(
+        "full", description="'thesis' drops ∇η as in eq. 4.8"
+    )
+    regularisation: Regularisation = Regularisation()
+    newton_rtol: _bounded(0.0, 1.0, lo_open=True, hi_open=True) = 1e-10
+    newton_max_iterations: Annotated[int, Field(ge=1, le=10_000)] = 100
+    time_step: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = None
+    pressure_floor: _bounded(0.0, 1.0) = Field(
+        1e-3, description="floor on P/P0 near a free surface (keeps I finite)"
+    )
+    wall_time_limit: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = None
+
+
+# --------------------------------------------------------------------------- scene
+EngineName = Literal["liggghts", "native", "fenicsx", "analytic"]
+
+ENGINE_GEOMETRIES: dict[str, frozenset[str]] = {
+    "liggghts": frozenset({"silo", "collision"}),
+    "native": frozenset({"silo", "collision"}),
+    "fenicsx": frozenset({"channel"}),
+    "analytic": frozenset({"channel"}),
+}
+
+
+class Scene(_Strict):
+    """A validated scene. Build with :func:`orchestrator.scene.load_scene` or ``Scene(**dict)``."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
+    engine: EngineName
+    description: str = ""
+    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 12345
+    gravity: _bounded(0.0, 1000.0, lo_open=True, unit="m/s²") = 9.81
+    effects: tuple[Effect, ...] = ()
+    outputs: tuple[Output, ...] = ()
+    material: Material
+    rheology: Rheology = Rheology()
+    geometry: Geometry
+    numerics: Numerics = Numerics()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Scene":
+        problems = _cross_field_problems(self)
+        if problems:
+            raise ValueError("\n".join(problems))
+        return self
+
+    def has(self, effect: Effect | str) -> bool:
+        """Whether the scene simulates ``effect``."""
+        return Effect(effect) in self.effects
+
+    def wants(self, output: Output | str) -> bool:
+        """Whether the scene asks for ``output``."""
+        return Output(output) in self.outputs
+
+
+def _cross_field_problems(scene: Scene) -> list[str]:
+    """Every inconsistency between fields, each naming the field path, value and range."""
+    problems: list[str] = []
+    geo = scene.geometry
+    if len(set(scene.effects)) != len(scene.effects):
+        problems.append("effects: each effect may be named once")
+    if len(set(scene.outputs)) != len(scene.outputs):
+        problems.append("outputs: each output may be named once")
+    allowed = ENGINE_GEOMETRIES[scene.engine]
+    if geo.kind not in allowed:
+        problems.append(
+            f"geometry.kind = '{geo.kind}': engine '{scene.engine}' runs "
+            f"{', '.join(sorted(allowed))} geometries"
+        )
+    problems += rule_violations(geo.kind, set(scene.effects), set(scene.outputs))
+
+    mat = scene.material
+    if geo.kind in ("silo", "collision"):
+        if mat.contact_model == "hooke" and (mat.contact_time is None) == (mat.stiffness is None):
+            problems.append(
+                "material: give exactly one of contact_time (t_c, s) or stiffness (k_n, N/m) "
+                f"for the hooke law (got contact_time={mat.contact_time}, stiffness={mat.stiffness})"
+            )
+        if mat.contact_model == "hertz" and mat.youngs_modulus is None:
+            problems.append("material.youngs_modulus: required by contact_model = 'hertz' (Pa)")
+    if isinstance(geo, SiloGeometry):
+        problems += _silo_problems(geo, mat.diameter)
+    if isinstance(geo, ChannelGeometry):
+        problems += _channel_problems(geo, scene)
+    if scene.rheology.mu_2 <= scene.rheology.mu_s:
+        problems.append(
+            f"rheology.mu_2 = {scene.rheology.mu_2:g}: must exceed mu_s = {scene.rheology.mu_s:g}"
+        )
+    return problems
+
+
+def _silo_problems(geo: SiloGeometry, d: float) -> list[str]:
+    problems: list[str] = []
+    for axis, opening, width in (("x", geo.orifice_x, geo.width_x), ("y", geo.orifice_y, geo.width_y)):
+        if not d < opening <= width:
+            problems.append(
+                f"geometry.orifice_{axis} = {opening:g} m: must be in ({d:g}, {width:g}] m "
+                f"(larger than a grain diameter, at most the silo width width_{axis})"
+            )
+    if min(geo.width_x, geo.width_y) < 3 * d:
+        problems.append(
+            f"geometry.width_x/width_y = {geo.width_x:g}/{geo.width_y:g} m: must be at least "
+            f"3 grain diameters ({3 * d:g} m)"
+        )
+    cx, cy = geo.center
+    for axis, c, opening, width in (
+        ("x", cx, geo.orifice_x, geo.width_x),
+        ("y", cy, geo.orifice_y, geo.width_y),
+    ):
+        if not (opening / 2 <= c <= width - opening / 2 + 1e-12 * width):
+            problems.append(
+                f"geometry.orifice_center[{'xy'.index(axis)}] = {c:g} m: the orifice must lie in "
+                f"the floor, so the centre must be in [{opening / 2:g}, {width - opening / 2:g}] m"
+            )
+    if (geo.fill_height is None) == (geo.n_grains is None):
+        problems.append("geometry: give exactly one of fill_height (m) or n_grains")
+    if geo.fill_height is not None and not (2 * d <= geo.fill_height <= geo.height):
+        problems.append(
+            f"geometry.fill_height = {geo.fill_height:g} m: must be in [{2 * d:g}, {geo.height:g}] m "
+            "(at least two grains, at most the box height)"
+        )
+    if geo.height < 4 * d:
+        problems.append(f"geometry.height = {geo.height:g} m: must be at least 4 d ({4 * d:g} m)")
+    return problems
+
+
+def _channel_problems(geo: ChannelGeometry, scene: Scene) -> list[str]:
+    needs = {"couette": "plate_velocity", "poiseuille": "pressure_gradient", "inlet": "inflow_velocity"}
+    field = needs[geo.flow]
+    problems: list[str] = []
+    if getattr(geo, field) is None:
+        problems.append(f"geometry.{field}: required for flow = '{geo.flow}'")
+    for other in set(needs.values()) - {field}:
+        if getattr(geo, other) is not None:
+            problems.append(f"geometry.{other}: not used by flow = '{geo.flow}'; remove it")
+    if geo.flow == "poiseuille" and scene.has(Effect.GRAVITY):
+        problems.append("effects: 'gravity' is not part of the plane Poiseuille case (thesis §5.4)")
+    if geo.flow == "inlet" and not scene.has(Effect.TRANSIENT) and scene.engine == "fenicsx":
+        problems.append("effects: the inlet channel is solved in time; add 'transient'")
+    if geo.height <= scene.material.diameter:
+        problems.append(
+            f"geometry.height = {geo.height:g} m: must exceed the grain diameter "
+            f"({scene.material.diameter:g} m)"
+        )
+    if scene.rheology.model == "newtonian" and scene.rheology.viscosity is None:
+        problems.append("rheology.viscosity: required by model = 'newtonian' (Pa s)")
+    return problems
+
+
+def scene_field_names(model: type[BaseModel]) -> list[str]:
+    """The keys a section accepts, for 'unknown key' messages."""
+    return list(model.model_fields)
+
+
+def geometry_models() -> dict[str, type[BaseModel]]:
+    """Geometry kind → model class."""
+    return {"silo": SiloGeometry, "collision": CollisionGeometry, "channel": ChannelGeometry}
+
+
+def section_models() -> dict[str, Any]:
+    """Top-level section name → model class (geometry resolved by kind separately)."""
+    return {
+        "material": Material,
+        "rheology": Rheology,
+        "numerics": Numerics,
+        "regularisation": Regularisation,
+    }

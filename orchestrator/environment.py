@@ -66,9 +66,10 @@ def liggghts_component() -> Component:
     path = shutil.which(LIGGGHTS_EXECUTABLE)
     if path is None:
         return Component("liggghts", False, hint="apt-get install liggghts (or: make demo)")
-    try:
+    try:  # -log none: otherwise LIGGGHTS leaves a log.liggghts in the caller's folder
         banner = subprocess.run(
-            [path, "-h"], capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL
+            [path, "-h", "-log", "none"],
+            capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL,
         ).stdout
     except (OSError, subprocess.TimeoutExpired) as exc:
         return Component("liggghts", False, location=path, hint=f"cannot run {path}: {exc}")

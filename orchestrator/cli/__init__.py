@@ -36,7 +36,7 @@ app = typer.Typer(
 )
 app.add_typer(theory_app, name="theory")
 
-err = Console(stderr=True)
+err = Console(stderr=True, soft_wrap=True)  # never re-wrap messages that scripts grep
 
 SetOption = typer.Option(
     None,
@@ -148,6 +148,64 @@ def deck(
     else:
         for f in files:
             typer.echo(str(f))
+
+
+@app.command()
+def study(
+    study_file: Path = typer.Argument(..., help="Study TOML file (see workflows/studies/)."),
+    out: Path = typer.Option(Path("results"), "--out", "-o", help="Results root folder."),
+    as_json: bool = JsonOption,
+) -> None:
+    """Run a parameter sweep of one scene (every run validated first); completed runs are reused.
+
+    The study folder OUT/studies/<name>-<hash>/ holds study.json, table.csv and, when the study
+    names a [fit], the fitted law with its uncertainties and a figure. Exit 1 if any run failed.
+    """
+    from orchestrator.study import load_study, run_study
+
+    try:
+        definition, scenes = load_study(study_file)
+        if show_progress() and not as_json:
+            with _Bar(definition.name) as bar:
+                result = run_study(
+                    definition, scenes, out,
+                    progress=lambda done, total, row: bar(done / total, f"{done}/{total} runs"),
+                )
+        else:
+            result = run_study(definition, scenes, out)
+    except GrainflowError as exc:
+        _fail(exc, as_json)
+        return
+    if as_json:
+        _emit_json(result.to_dict())
+    else:
+        typer.echo(result.table().to_string(index=False))
+        if result.fit:
+            typer.echo(json.dumps({k: v for k, v in result.fit.items() if k != "covariance"}, indent=2))
+        err.print(f"study folder: {result.path}")
+    if result.failed:
+        err.print(f"[red]{len(result.failed)} run(s) failed[/]; see study.json")
+        raise typer.Exit(1)
+
+
+@app.command()
+def report(
+    run_dirs: List[Path] = typer.Argument(..., help="Run directories (results/<name>-<hash>)."),
+    out: Path = typer.Option(Path("report"), "--out", "-o", help="Folder for index.html."),
+    as_json: bool = JsonOption,
+) -> None:
+    """Compare runs in an HTML page: metrics table, overlaid profiles against theory, figures."""
+    from orchestrator.report import build_report
+
+    try:
+        page = build_report(list(run_dirs), out)
+    except GrainflowError as exc:
+        _fail(exc, as_json)
+        return
+    if as_json:
+        _emit_json({"status": "ok", "report": str(page)})
+    else:
+        typer.echo(str(page))
 
 
 @app.command()

@@ -6,11 +6,11 @@ from __future__ import annotations
 import importlib
 
 from orchestrator.engines.base import Engine, RunOptions
+from orchestrator.errors import InputError
 
 #: engine name → "module:class"; a new engine is one line here.
 REGISTRY: dict[str, str] = {
     "liggghts": "orchestrator.engines.liggghts:LiggghtsEngine",
-    "native": "orchestrator.engines.native:NativeEngine",
     "fenicsx": "orchestrator.engines.fenicsx:FenicsxEngine",
     "analytic": "orchestrator.engines.analytic:AnalyticEngine",
 }
@@ -18,6 +18,10 @@ REGISTRY: dict[str, str] = {
 
 def get_engine(name: str) -> Engine:
     """Instantiate the engine called ``name``."""
+    if name not in REGISTRY:
+        raise InputError(
+            f"engine = '{name}': not available in this version (available: {', '.join(REGISTRY)})"
+        )
     module_name, _, class_name = REGISTRY[name].partition(":")
     return getattr(importlib.import_module(module_name), class_name)()
 

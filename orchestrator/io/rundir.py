@@ -93,8 +93,11 @@ class RunDirectory:
 
     def save_figure(self, name: str, figure: Any) -> Path:
         """Save a matplotlib figure as ``figures/<name>.png``."""
+        import matplotlib.pyplot as plt
+
         target = self.figures / f"{name}.png"
         atomic_write(target, lambda handle: figure.savefig(handle, format="png", dpi=120))
+        plt.close(figure)
         return target
 
     # reads ---------------------------------------------------------------------------------

@@ -50,16 +50,20 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[st
         key, sep, text = item.partition("=")
         if not sep or not key.strip():
             raise InputError(f"--set {item!r}: expected dotted.key=value, e.g. material.friction=0.3")
-        value = _parse_value(text.strip())
-        node = result
-        parts = key.strip().split(".")
-        for part in parts[:-1]:
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                raise InputError(f"--set {item!r}: '{part}' is a value, not a section")
-            node = child
-        node[parts[-1]] = value
+        set_dotted(result, key.strip(), _parse_value(text.strip()))
     return result
+
+
+def set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``raw[a][b][c] = value`` for ``key = "a.b.c"``, creating sections as needed."""
+    node = raw
+    parts = key.split(".")
+    for part in parts[:-1]:
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise InputError(f"{key}: '{part}' is a value, not a section")
+        node = child
+    node[parts[-1]] = copy.deepcopy(value)
 
 
 def _parse_value(text: str) -> Any:

@@ -154,7 +154,7 @@ class ChannelGeometry(_Strict):
     plate_velocity: Optional[_bounded(0.0, None, unit="m/s")] = Field(
         None, description="Couette: top plate velocity U0 [m/s]"
     )
-    pressure_gradient: Optional[_bounded(None, 0.0, unit="Pa/m")] = Field(
+    pressure_gradient: Optional[_bounded(None, 0.0, hi_open=True, unit="Pa/m")] = Field(
         None, description="Poiseuille: driving gradient K = dp/dx < 0 [Pa/m]"
     )
     inflow_velocity: Optional[_bounded(0.0, None, unit="m/s")] = Field(
@@ -178,6 +178,12 @@ class Regularisation(_Strict):
     delta: _bounded(0.0, 10.0, lo_open=True) = 1e-6
     gamma_min: _bounded(0.0, 10.0, lo_open=True) = 1e-5
     eta_max: Optional[_bounded(0.0, None, lo_open=True)] = None
+    start: _bounded(0.0, 10.0, lo_open=True) = Field(
+        1.0, description="continuation: first value of δ (or γ_min, 1/η_max), then divided down"
+    )
+    continuation_factor: _bounded(1.0, 1e3, lo_open=True) = Field(
+        10.0, description="continuation: divide the regularisation by this per level (shrinks on failure)"
+    )
 
 
 class Numerics(_Strict):
@@ -201,6 +207,11 @@ class Numerics(_Strict):
     )
     stress_divergence: Literal["full", "thesis"] = Field(
         "full", description="'thesis' drops ∇η as in eq. 4.8"
+    )
+    formulation: Literal["auto", "mixed", "primal"] = Field(
+        "auto",
+        description="FEM unknowns: 'mixed' (u, γ̇/|γ̇|, 1-D only), 'primal' (u[, p]); 'auto' picks "
+        "mixed for 1-D with the full divergence, primal otherwise",
     )
     regularisation: Regularisation = Regularisation()
     newton_rtol: _bounded(0.0, 1.0, lo_open=True, hi_open=True) = 1e-10

@@ -1,0 +1,163 @@
+"""Quantities derived from a validated scene: dimensionless groups and solver parameters.
+
+These are what the thesis reasons with (Λ, ε, α for Couette, Λ, β for Poiseuille, §5.3–5.4;
+t_c, e_n, k_n, γ_n for the DEM, §2.4). Engines and reports take them from here, never recompute.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from orchestrator.scene.effects import Effect
+from orchestrator.scene.model import ChannelGeometry, CollisionGeometry, Scene, SiloGeometry
+from orchestrator.theory.couette import couette_groups
+from orchestrator.theory.poiseuille import poiseuille_groups
+from orchestrator.theory.rheology import MuIRheology
+
+
+def mu_i_rheology(scene: Scene) -> MuIRheology:
+    """The scene's µ(I) parameters as the theory library's type."""
+    r = scene.rheology
+    return MuIRheology(mu_s=r.mu_s, mu_2=r.mu_2, I0=r.I0)
+
+
+def channel_groups(scene: Scene) -> dict[str, float]:
+    """Λ, ε, α (Couette, §5.3.1) or Λ, β (Poiseuille, §5.4.1) of a channel scene.
+
+    ε uses g only when the scene has gravity; the bulk density is φ ρ_s.
+    """
+    geo = scene.geometry
+    if not isinstance(geo, ChannelGeometry):
+        raise TypeError(f"channel_groups needs a channel geometry, not {geo.kind}")
+    d, rho_s, phi = scene.material.diameter, scene.material.density, scene.rheology.packing_fraction
+    if geo.flow == "couette":
+        g = scene.gravity if scene.has(Effect.GRAVITY) else 0.0
+        groups = couette_groups(geo.height, d, geo.plate_velocity, geo.pressure, rho_s, phi, g)
+        return {"lambda": groups.lam, "eps": groups.eps, "alpha": groups.alpha, "phi": phi}
+    if geo.flow == "poiseuille":
+        pgroups = poiseuille_groups(geo.height, d, geo.pressure_gradient, geo.pressure, phi)
+        return {"lambda": pgroups.lam, "beta": pgroups.beta, "phi": phi}
+    return {"lambda": geo.height / d, "phi": phi}
+
+
+# --------------------------------------------------------------------------- DEM contacts
+#: Hertz contact time t_c = HERTZ_TIME_FACTOR (m_ij² / (R_ij E*² v))^(1/5) (Johnson 1985, §11.4).
+HERTZ_TIME_FACTOR = 2.868
+
+
+@dataclass(frozen=True)
+class PairContact:
+    """One pair type's contact (grain–grain or grain–wall), SI units.
+
+    ``gamma_n``/``gamma_t`` are damping rates per unit reduced mass [1/s]: LIGGGHTS
+    ``hooke/stiffness`` with ``absolute_damping off`` multiplies them by m_ij, so the force is
+    F_n = k_n δ - m_ij γ_n δ̇. Then e_n = exp(-γ_n t_c/2) and t_c = π/sqrt(k_n/m_ij - γ_n²/4)
+    (thesis eqs. 2.7-2.8 with γ = m_ij γ_n). For ``hertz`` k_n, γ are not constants: ``kn`` is
+    None and ``contact_time`` is the Hertz estimate at the scene's characteristic velocity.
+    """
+
+    reduced_mass: float  # m_ij [kg]
+    contact_time: float  # t_c [s]
+    restitution: float  # e_n
+    kn: float | None = None  # [N/m]
+    kt: float | None = None  # [N/m]
+    gamma_n: float | None = None  # [1/s]
+    gamma_t: float | None = None  # [1/s]
+
+
+@dataclass(frozen=True)
+class DemContact:
+    """Grain mass, both pair types and the time step of a DEM scene."""
+
+    grain_mass: float  # [kg]
+    grain_grain: PairContact
+    grain_wall: PairContact
+    time_step: float  # [s]
+    characteristic_velocity: float  # [m/s] used for the Hertz t_c estimate
+
+    @property
+    def min_contact_time(self) -> float:
+        return min(self.grain_grain.contact_time, self.grain_wall.contact_time)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "dt_over_tc": self.time_step / self.min_contact_time}
+
+
+def grain_mass(diameter: float, density: float) -> float:
+    """m = ρ π d³/6 [kg]."""
+    return density * math.pi * diameter**3 / 6.0
+
+
+def hooke_from_contact_time(reduced_mass: float, restitution: float, contact_time: float) -> tuple[float, float]:
+    """(k_n [N/m], γ_n [1/s per unit m_ij]) giving t_c and e_n: k_n = m_ij (π² + ln² e)/t_c²,
+    γ_n = -2 ln(e)/t_c (inverse of eqs. 2.7-2.8)."""
+    log_e = math.log(restitution)
+    return reduced_mass * (math.pi**2 + log_e**2) / contact_time**2, -2.0 * log_e / contact_time
+
+
+def hooke_contact_time(reduced_mass: float, restitution: float, stiffness: float) -> float:
+    """t_c [s] of a Hooke contact of stiffness k_n whose damping is set to give e_n."""
+    return math.sqrt(reduced_mass * (math.pi**2 + math.log(restitution) ** 2) / stiffness)
+
+
+def hertz_contact_time(reduced_mass: float, reduced_radius: float, youngs_modulus: float,
+                       poisson_ratio: float, velocity: float) -> float:
+    """Hertz t_c [s] of two bodies of the same material (E, ν) at impact speed ``velocity``:
+    E* = E / (2 (1 - ν²)); a wall made of the grains' material gives the same E*."""
+    e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
+    return HERTZ_TIME_FACTOR * (reduced_mass**2 / (reduced_radius * e_star**2 * velocity)) ** 0.2
+
+
+def characteristic_velocity(scene: Scene) -> float:
+    """Fastest impact expected [m/s]: the collision's impact speed, or free fall over the silo
+    height sqrt(2 g L_z) (it sets the Hertz t_c, which shrinks as v^(-1/5))."""
+    geo = scene.geometry
+    if isinstance(geo, CollisionGeometry):
+        return geo.impact_velocity
+    if isinstance(geo, SiloGeometry):
+        return math.sqrt(2.0 * scene.gravity * geo.height)
+    raise TypeError(f"no DEM contact for a {geo.kind} geometry")
+
+
+def _pair(scene: Scene, reduced_mass: float, reduced_radius: float, velocity: float) -> PairContact:
+    mat = scene.material
+    e = mat.restitution
+    if mat.contact_model == "hertz":
+        t_c = hertz_contact_time(reduced_mass, reduced_radius, mat.youngs_modulus, mat.poisson_ratio, velocity)
+        return PairContact(reduced_mass, t_c, e)
+    if mat.contact_time is not None:
+        t_c = mat.contact_time
+        kn, gamma_n = hooke_from_contact_time(reduced_mass, e, t_c)
+    else:
+        kn = mat.stiffness
+        t_c = hooke_contact_time(reduced_mass, e, kn)
+        gamma_n = -2.0 * math.log(e) / t_c
+    return PairContact(reduced_mass, t_c, e, kn, mat.stiffness_ratio * kn, gamma_n,
+                       mat.tangential_damping * gamma_n)
+
+
+def dem_contact(scene: Scene) -> DemContact:
+    """Contact parameters of both pair types and the time step (thesis §2.4).
+
+    One e_n for every contact. With ``contact_time`` both pairs get that t_c (so k_n,gw = 2 k_n,gg,
+    since m_gw = m and m_gg = m/2); with ``stiffness`` both get that k_n (t_c differs by √2).
+    dt = numerics.time_step if given (an expert override, not checked against t_c), else
+    time_step_fraction × the shorter t_c.
+    """
+    mat = scene.material
+    m = grain_mass(mat.diameter, mat.density)
+    radius = mat.diameter / 2.0
+    velocity = characteristic_velocity(scene)
+    gg = _pair(scene, m / 2.0, radius / 2.0, velocity)
+    gw = _pair(scene, m, radius, velocity)
+    dt = scene.numerics.time_step or scene.numerics.time_step_fraction * min(gg.contact_time, gw.contact_time)
+    return DemContact(m, gg, gw, dt, velocity)
+
+
+def derived_summary(scene: Scene) -> dict[str, Any]:
+    """Everything derived, for deck comments, `grainflow run` output and reports."""
+    if isinstance(scene.geometry, ChannelGeometry):
+        return channel_groups(scene)
+    return dem_contact(scene).to_dict()

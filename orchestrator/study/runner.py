@@ -1,0 +1,155 @@
+"""Run a study's scenes on a local process pool or a dask.distributed cluster.
+
+Each run goes through :func:`orchestrator.execute.execute`, so runs already complete in the
+results store are reused (a study can be resumed), and a failed run is recorded without stopping
+the others. The study's own folder holds ``study.json`` (every run: parameters, status, metrics or
+error, run directory) and ``table.csv`` (one row per run), written atomically after each run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Optional
+
+import pandas as pd
+
+from orchestrator.engines import RunOptions
+from orchestrator.errors import GrainflowError
+from orchestrator.execute import execute
+from orchestrator.io.atomic import atomic_write_json, atomic_write_text
+from orchestrator.scene import Scene, scene_hash
+from orchestrator.study.definition import Study
+
+#: called after each run with (runs done, runs in all, the finished row)
+StudyProgress = Callable[[int, int, dict[str, Any]], None]
+
+
+@dataclass
+class StudyResult:
+    """The study folder and one row per run, in the study's order."""
+
+    path: Path
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    fit: Optional[dict[str, Any]] = None
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        return [row for row in self.rows if row["status"] != "ok"]
+
+    def table(self) -> pd.DataFrame:
+        scalar = [
+            {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool)) or v is None}
+            for row in self.rows
+        ]
+        return pd.DataFrame(scalar)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "study_dir": str(self.path),
+            "runs": self.rows,
+            "n_ok": len(self.rows) - len(self.failed),
+            "n_failed": len(self.failed),
+            "fit": self.fit,
+        }
+
+
+def study_directory(study: Study, scenes: Iterable[Scene], results_root: Path) -> Path:
+    """``<root>/studies/<name>-<hash of the run hashes>``: same runs → same folder."""
+    digest = hashlib.sha256("".join(scene_hash(s) for s in scenes).encode()).hexdigest()[:12]
+    return Path(results_root) / "studies" / f"{study.name}-{digest}"
+
+
+def run_one(scene: Scene, results_root: str, np: int, point: dict[str, Any]) -> dict[str, Any]:
+    """Execute one scene and return its row (never raises for a solver failure)."""
+    row: dict[str, Any] = {**point}
+    try:
+        result = execute(scene, results_root, RunOptions(np=np))
+    except GrainflowError as exc:
+        row.update(status="failed", error=str(exc).splitlines()[0], run_dir=None)
+        return row
+    row.update(result.metrics)
+    row.update(status=result.status, run_dir=str(result.run_dir), cached=result.cached)
+    return row
+
+
+def run_study(
+    study: Study,
+    scenes: list[Scene],
+    results_root: str | Path = "results",
+    progress: Optional[StudyProgress] = None,
+) -> StudyResult:
+    """Run every scene of ``study``; keep going past failures; write the study folder."""
+    root = Path(results_root)
+    result = StudyResult(study_directory(study, scenes, root))
+    result.path.mkdir(parents=True, exist_ok=True)
+    points = study.points()
+    rows: list[Optional[dict[str, Any]]] = [None] * len(scenes)
+
+    def record(index: int, row: dict[str, Any]) -> None:
+        rows[index] = row
+        result.rows = [r for r in rows if r is not None]
+        _write(result, study)
+        if progress is not None:
+            progress(len(result.rows), len(scenes), row)
+
+    ex = study.executor
+    if ex.kind == "dask":
+        _run_dask(study, scenes, points, str(root), record)
+    elif ex.workers == 1:
+        for i, scene in enumerate(scenes):
+            record(i, run_one(scene, str(root), ex.np, points[i]))
+    else:
+        with ProcessPoolExecutor(max_workers=ex.workers) as pool:
+            futures: dict[Future, int] = {
+                pool.submit(run_one, scene, str(root), ex.np, points[i]): i
+                for i, scene in enumerate(scenes)
+            }
+            for future in as_completed(futures):
+                record(futures[future], future.result())
+    result.rows = [r for r in rows if r is not None]
+    if study.fit is not None:
+        from orchestrator.study.fits import fit_study
+
+        result.fit = fit_study(study.fit.law, scenes, result.rows, result.path)
+    _write(result, study)
+    return result
+
+
+def _run_dask(
+    study: Study,
+    scenes: list[Scene],
+    points: list[dict[str, Any]],
+    root: str,
+    record: Callable[[int, dict[str, Any]], None],
+) -> None:
+    """Submit every run to a dask.distributed scheduler (a local one if no address is given)."""
+    try:
+        from distributed import Client, LocalCluster, as_completed as dask_completed
+    except ImportError as exc:
+        raise GrainflowError(
+            "executor.kind = 'dask' needs dask.distributed: pip install 'grainflow[cluster]'"
+        ) from exc
+    ex = study.executor
+    cluster = None
+    if ex.address is None:
+        cluster = LocalCluster(n_workers=ex.workers, threads_per_worker=1, processes=True)
+    client = Client(ex.address or cluster)
+    try:
+        futures = {
+            client.submit(run_one, scene, root, ex.np, points[i], pure=False): i
+            for i, scene in enumerate(scenes)
+        }
+        for future in dask_completed(futures):
+            record(futures[future], future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _write(result: StudyResult, study: Study) -> None:
+    atomic_write_json(result.path / "study.json", {"study": study.model_dump(mode="json"), **result.to_dict()})
+    atomic_write_text(result.path / "table.csv", result.table().to_csv(index=False, float_format="%.17g"))

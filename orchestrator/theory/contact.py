@@ -1,0 +1,199 @@
+"""Linear spring-dashpot contact parameters (thesis §2.4, eqs 2.5-2.12), SI units.
+
+Normal force F_n = -k_n δ - γ_n δ̇ (2.5) on the relative motion of effective mass m_ij gives a
+damped oscillator of collision time and restitution (2.7, 2.8)
+
+    t_c = π / sqrt(k_n/m_ij - γ_n²/(4 m_ij²)),   e_n = exp(-γ_n t_c/(2 m_ij)),
+
+inverted as k_n = m_ij (π² + ln² e_n)/t_c², γ_n = -2 m_ij ln(e_n)/t_c. Equal spheres of mass m give
+m_ij = m/2 grain-grain and m_ij = m grain-wall. Here γ_n is absolute [kg/s]; LIGGGHTS's
+``hooke/stiffness`` without ``absolute_damping`` multiplies its input by m_ij, so its input is
+γ_n/m_ij = -2 ln(e_n)/t_c [1/s] (``gamma_n_per_mass``), the same for walls and grains: with one
+(k_n, γ_n/m_ij) a wall contact (m_ij = m) then has a longer t_c and a smaller e_n.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict, dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import require
+
+Pair = Literal["grain-grain", "grain-wall"]
+
+THESIS_KT_RATIO = 2.0 / 7.0
+"""The thesis's default k_t/k_n (with γ_t = 0)."""
+DEFAULT_DT_FRACTION = 1.0 / 50.0
+"""Time step as a fraction of t_c, as in the LAMMPS granular chute benchmark (t_c/50)."""
+
+
+class ContactWarning(UserWarning):
+    """A contact setting that is allowed but probably unintended (e.g. t_c,t < t_c,n)."""
+
+
+def particle_mass(d: float, rho: float) -> float:
+    """Mass ρ π d³/6 [kg] of a sphere of diameter d [m] and density ρ [kg/m³]."""
+    require(d > 0, "d", d, "(0, inf)")
+    require(rho > 0, "density", rho, "(0, inf)")
+    return rho * math.pi * d**3 / 6.0
+
+
+def effective_mass(m: float, pair: Pair = "grain-grain") -> float:
+    """m_ij [kg] for equal grains of mass m: m/2 (grain-grain) or m (grain-wall, wall of infinite mass)."""
+    require(pair in ("grain-grain", "grain-wall"), "pair", pair, "{'grain-grain', 'grain-wall'}")
+    return m / 2.0 if pair == "grain-grain" else m
+
+
+def normal_stiffness_damping(m_eff: float, e_n: float, t_c: float) -> tuple[float, float]:
+    """(k_n [N/m], γ_n [kg/s]) giving restitution e_n in (0, 1] and collision time t_c [s]
+    on the effective mass m_ij [kg] (2.7-2.8 inverted)."""
+    require(m_eff > 0, "m_eff", m_eff, "(0, inf)")
+    require(0 < e_n <= 1, "e_n", e_n, "(0, 1]", "e_n = 0 needs infinite damping")
+    require(t_c > 0, "t_c", t_c, "(0, inf)")
+    log_e = math.log(e_n)
+    return m_eff * (math.pi**2 + log_e**2) / t_c**2, -2.0 * m_eff * log_e / t_c
+
+
+def restitution_collision_time(kn: float, gamma_n: float, m_eff: float) -> tuple[float, float]:
+    """(e_n, t_c [s]) of a contact of stiffness k_n [N/m], absolute damping γ_n [kg/s], mass m_ij [kg]
+    (2.7, 2.8); an overdamped contact (γ_n² >= 4 k_n m_ij) does not rebound and is refused."""
+    require(kn > 0, "kn", kn, "(0, inf)")
+    require(gamma_n >= 0, "gamma_n", gamma_n, "[0, inf)")
+    require(m_eff > 0, "m_eff", m_eff, "(0, inf)")
+    limit = 2.0 * math.sqrt(kn * m_eff)
+    require(gamma_n < limit, "gamma_n", gamma_n, f"[0, {limit:.6g}) (= 2 sqrt(kn m_eff))",
+            "the contact is overdamped and never separates elastically")
+    t_c = math.pi / math.sqrt(kn / m_eff - (gamma_n / (2.0 * m_eff)) ** 2)
+    return math.exp(-gamma_n * t_c / (2.0 * m_eff)), t_c
+
+
+def kt_kn_max(e_n: float, e_t: float = 1.0) -> float:
+    """Upper bound (2.12) of k_t/k_n for t_c,t >= t_c,n: (2/7)(π² + ln² e_t)/(π² + ln² e_n).
+
+    The 2/7 is the reduced tangential mass of solid spheres (rolling adds I/R² = (2/5) m per
+    grain). e_t = 1 stands for γ_t = 0 (the thesis's choice).
+    """
+    require(0 < e_n <= 1, "e_n", e_n, "(0, 1]")
+    require(0 < e_t <= 1, "e_t", e_t, "(0, 1]")
+    return (2.0 / 7.0) * (math.pi**2 + math.log(e_t) ** 2) / (math.pi**2 + math.log(e_n) ** 2)
+
+
+def tangential_collision_time(kt: float, m_eff: float, gamma_t: float = 0.0) -> float:
+    """Half-period t_c,t [s] of the tangential spring on the reduced mass (2/7) m_ij (2.9),
+    with absolute tangential damping γ_t [kg/s]."""
+    require(kt > 0, "kt", kt, "(0, inf)")
+    m_t = 2.0 * m_eff / 7.0
+    omega2 = kt / m_t - (gamma_t / (2.0 * m_t)) ** 2
+    require(omega2 > 0, "gamma_t", gamma_t, f"[0, {2.0 * math.sqrt(kt * m_t):.6g})",
+            "the tangential spring is overdamped")
+    return math.pi / math.sqrt(omega2)
+
+
+def check_tangential(kt: float, kn: float, e_n: float, e_t: float = 1.0) -> float:
+    """Ratio t_c,t/t_c,n = sqrt(bound/(k_t/k_n)) of (2.12); warns :class:`ContactWarning` if < 1.
+
+    The thesis's own default k_t = 2k_n/7, γ_t = 0 with e_n = 0.885 gives 0.99924: a warning.
+    """
+    require(kn > 0, "kn", kn, "(0, inf)")
+    require(kt > 0, "kt", kt, "(0, inf)")
+    ratio = math.sqrt(kt_kn_max(e_n, e_t) / (kt / kn))
+    if ratio < 1.0:
+        warnings.warn(f"kt/kn = {kt / kn:.6g} exceeds the bound {kt_kn_max(e_n, e_t):.6g} of eq. 2.12: "
+                      f"t_c,t = {ratio:.6g} t_c,n < t_c,n", ContactWarning, stacklevel=2)
+    return ratio
+
+
+def recommended_time_step(t_c: float, fraction: float = DEFAULT_DT_FRACTION) -> float:
+    """Time step fraction × t_c [s]; t_c/50 by default, t_c/20 ... t_c/50 is common practice."""
+    require(t_c > 0, "t_c", t_c, "(0, inf)")
+    require(0 < fraction <= 0.5, "fraction", fraction, "(0, 0.5]")
+    return fraction * t_c
+
+
+def impact_overlap(v: ArrayLike, kn: float, gamma_n: float, m_eff: float) -> NDArray[np.float64]:
+    """Largest overlap δ_max [m] of a head-on impact at normal speed v [m/s].
+
+    δ(t) = (v/ω) e^(-ζt) sin ωt with ζ = γ_n/(2m_ij), ω0² = k_n/m_ij, ω² = ω0² - ζ²; δ̇ = 0 at
+    ω t* = atan2(ω, ζ), where sin ωt* = ω/ω0, so δ_max = (v/ω0) exp(-ζ t*) <= v sqrt(m_ij/k_n).
+    """
+    restitution_collision_time(kn, gamma_n, m_eff)   # validates the underdamped domain
+    zeta = gamma_n / (2.0 * m_eff)
+    omega0 = math.sqrt(kn / m_eff)
+    omega = math.sqrt(omega0**2 - zeta**2)
+    t_star = math.atan2(omega, zeta) / omega
+    return np.abs(np.asarray(v, dtype=float)) / omega0 * math.exp(-zeta * t_star)
+
+
+def static_overlap(pressure: ArrayLike, d: float, kn: float, phi: float = 0.6,
+                   coordination: float = 6.0) -> NDArray[np.float64]:
+    """Overlap δ = f/k_n [m] under a confining pressure P [Pa] in a packing of grains of diameter d.
+
+    The mean contact force follows from the virial stress P = (1/3)(Z n/2) f d, n = 6φ/(π d³):
+    f = π d² P/(Z φ). Use P = ρ g h for the bottom of a column of height h.
+    """
+    require(d > 0, "d", d, "(0, inf)")
+    require(kn > 0, "kn", kn, "(0, inf)")
+    require(0 < phi <= 1, "phi", phi, "(0, 1]")
+    require(coordination > 0, "coordination", coordination, "(0, inf)")
+    return math.pi * d**2 * np.asarray(pressure, dtype=float) / (coordination * phi * kn)
+
+
+@dataclass(frozen=True)
+class ContactParameters:
+    """Derived contact parameters for grains of diameter d and density rho, from (e_n, t_c).
+
+    ``kn`` [N/m], ``gamma_n`` [kg/s] (absolute), ``gamma_n_per_mass`` [1/s] (LIGGGHTS input with
+    non-absolute damping), ``kt`` and its bound ``kt_max`` (2.12, γ_t = 0),
+    ``dt_recommended`` [s]; ``wall_e_n``/``wall_t_c`` are what the same (kn, γ_n/m_ij) give at a wall.
+    """
+
+    d: float
+    density: float
+    pair: Pair
+    e_n: float
+    t_c: float
+    m_eff: float
+    kn: float
+    gamma_n: float
+    gamma_n_per_mass: float
+    kt: float
+    kt_max: float
+    dt_recommended: float
+    wall_e_n: float
+    wall_t_c: float
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain dict of all fields (JSON-ready)."""
+        return asdict(self)
+
+
+def contact_parameters(d: float, density: float, e_n: float, t_c: float,
+                       pair: Pair = "grain-grain", kt_ratio: float | None = None,
+                       dt_fraction: float = DEFAULT_DT_FRACTION) -> ContactParameters:
+    """All derived parameters for diameter d [m], density [kg/m³], e_n and t_c [s] of ``pair``.
+
+    ``kt_ratio`` None takes k_t = kt_max (equal normal and tangential collision times); an explicit
+    ratio (e.g. the thesis's :data:`THESIS_KT_RATIO`) is checked and warns :class:`ContactWarning`
+    when it exceeds the bound (2.12) with γ_t = 0.
+    """
+    m = particle_mass(d, density)
+    m_eff = effective_mass(m, pair)
+    kn, gamma_n = normal_stiffness_damping(m_eff, e_n, t_c)
+    kt_max = kt_kn_max(e_n) * kn
+    if kt_ratio is None:
+        kt = kt_max
+    else:
+        require(kt_ratio > 0, "kt_ratio", kt_ratio, "(0, inf)")
+        kt = kt_ratio * kn
+        check_tangential(kt, kn, e_n)
+    per_mass = gamma_n / m_eff
+    wall_e_n, wall_t_c = restitution_collision_time(kn, per_mass * m, m)
+    return ContactParameters(d=d, density=density, pair=pair, e_n=e_n, t_c=t_c, m_eff=m_eff,
+                             kn=kn, gamma_n=gamma_n, gamma_n_per_mass=per_mass, kt=kt, kt_max=kt_max,
+                             dt_recommended=recommended_time_step(t_c, dt_fraction),
+                             wall_e_n=wall_e_n, wall_t_c=wall_t_c)

@@ -1,0 +1,132 @@
+"""The command line end to end on the semi-analytic engine: exit codes, --json, --set, caching,
+manifests, studies and reports. (Solver engines have their own tests in tests/liggghts, tests/fenicsx.)"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = ROOT / "workflows" / "scenes"
+GRAINFLOW = [sys.executable, "-m", "orchestrator.cli.main"]
+
+
+def grainflow(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "CI": "1"}
+    return subprocess.run([*GRAINFLOW, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
+
+
+def test_run_json_prints_metrics_run_dir_and_status(tmp_path):
+    res = grainflow("run", str(SCENES / "couette_analytic.toml"), "--out", str(tmp_path), "--json", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    run_dir = Path(out["run_dir"])
+    assert out["status"] == "ok" and out["lambda"] == pytest.approx(10.0)
+    assert json.loads((run_dir / "metrics.json").read_text()) == {
+        k: v for k, v in out.items() if k not in ("run_dir", "status", "cached")
+    }
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    assert manifest["status"] == "ok" and manifest["wall_seconds"] >= 0
+    assert manifest["versions"]["grainflow"] and manifest["versions"]["python"]
+    profile = pd.read_csv(run_dir / "profile.csv")
+    assert list(profile.columns[:2]) == ["y", "u"] and profile["u"].iloc[-1] == pytest.approx(1.0)
+    assert (run_dir / "figures" / "profile.png").stat().st_size > 1000
+
+
+def test_same_scene_reuses_folder_and_set_makes_a_new_one(tmp_path):
+    args = ("run", str(SCENES / "couette_analytic.toml"), "--out", str(tmp_path), "--json")
+    first, again = (json.loads(grainflow(*args, cwd=tmp_path).stdout) for _ in range(2))
+    assert first["run_dir"] == again["run_dir"] and again["cached"] is True
+    changed = json.loads(grainflow(*args, "--set", "geometry.plate_velocity=0.05", cwd=tmp_path).stdout)
+    assert changed["run_dir"] != first["run_dir"]
+    assert changed["alpha"] == pytest.approx(first["alpha"] / 2)
+
+
+def test_bad_input_exits_2_before_anything_runs(tmp_path):
+    res = grainflow(
+        "run", str(SCENES / "couette_analytic.toml"), "--out", str(tmp_path / "r"),
+        "--set", "material.density=-1", cwd=tmp_path,
+    )
+    assert res.returncode == 2
+    assert "material.density = -1: must be in (0, inf) kg/m³" in res.stderr
+    assert not (tmp_path / "r").exists()
+
+
+def test_bad_input_with_json_prints_an_error_object(tmp_path):
+    res = grainflow("run", str(tmp_path / "missing.toml"), "--json", cwd=tmp_path)
+    assert res.returncode == 2
+    assert json.loads(res.stdout)["status"] == "error"
+
+
+def test_out_of_domain_for_the_engine_is_input_error(tmp_path):
+    res = grainflow(
+        "run", str(SCENES / "poiseuille_analytic.toml"), "--set", "geometry.pressure_gradient=-1e6",
+        "--out", str(tmp_path), cwd=tmp_path,
+    )
+    assert res.returncode == 2 and "beta" in res.stderr
+
+
+def test_check_json_reports_real_versions(tmp_path):
+    res = grainflow("check", "--json", cwd=tmp_path)
+    data = json.loads(res.stdout)
+    found = {c["name"]: c for c in data["components"]}
+    assert res.returncode == (0 if data["ok"] else 1)
+    assert found["numpy"]["found"] and found["numpy"]["version"].count(".") >= 1
+    if found["liggghts"]["found"]:
+        assert found["liggghts"]["version"].startswith("3.")
+
+
+def test_every_subcommand_has_help(tmp_path):
+    for sub in ("run", "deck", "study", "report", "check", "theory"):
+        res = grainflow(sub, "--help", cwd=tmp_path)
+        assert res.returncode == 0 and "Usage" in res.stdout, sub
+
+
+def test_study_and_report(tmp_path):
+    study = ROOT / "workflows" / "studies" / "couette_plate_velocity.toml"
+    res = grainflow("study", str(study), "--out", str(tmp_path), "--json", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["n_ok"] == 4 and out["n_failed"] == 0
+    table = pd.read_csv(Path(out["study_dir"]) / "table.csv")
+    # slower plate → thinner flowing layer → thicker static layer (thesis §5.3.3)
+    static = table.sort_values("geometry.plate_velocity")["static_height"].to_numpy()
+    assert all(static[:-1] >= static[1:]) and static[0] > static[-1]
+    runs = [r["run_dir"] for r in out["runs"]]
+    rep = grainflow("report", *runs, "--out", str(tmp_path / "report"), "--json", cwd=tmp_path)
+    assert rep.returncode == 0, rep.stderr
+    page = (tmp_path / "report" / "index.html").read_text()
+    assert page.count("<h3>") == 4 and "profiles_couette.png" in page
+
+
+def test_report_refuses_a_folder_that_is_not_a_run(tmp_path):
+    res = grainflow("report", str(tmp_path), "--out", str(tmp_path / "rep"), cwd=tmp_path)
+    assert res.returncode == 2 and "not a grainflow run directory" in res.stderr
+
+
+def test_failed_engine_is_recorded_in_manifest(tmp_path, couette):
+    """An engine that crashes leaves status 'failed' with the error, and no metrics."""
+    from orchestrator.engines import REGISTRY
+    from orchestrator.errors import SolverError
+    from orchestrator.execute import execute
+    from orchestrator.io.rundir import RunDirectory
+    from orchestrator.scene import scene_from_dict
+
+    scene = scene_from_dict(couette)
+    REGISTRY["analytic_broken"] = "tests.foundation.broken_engine:BrokenEngine"
+    try:
+        object.__setattr__(scene, "engine", "analytic_broken")
+        with pytest.raises(SolverError, match="engine 'analytic_broken' crashed"):
+            execute(scene, tmp_path)
+    finally:
+        del REGISTRY["analytic_broken"]
+    run = RunDirectory(tmp_path, scene)
+    manifest = json.loads(run.manifest_path.read_text())
+    assert manifest["status"] == "failed" and "RuntimeError: half-way" in manifest["error"]
+    assert (run.path / "tables" / "partial.csv").exists() and not run.metrics_path.exists()

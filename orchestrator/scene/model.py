@@ -8,6 +8,7 @@ effects it simulates and the outputs it wants; everything a solver needs is deri
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal, Optional, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
@@ -20,6 +21,13 @@ def _interval_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: b
     left = "(" if lo_open or lo is None else "["
     right = ")" if hi_open or hi is None else "]"
     return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+@dataclass(frozen=True)
+class AllowedRange:
+    """The interval a bounded field accepts, as shown in error messages and docs/scenes.md."""
+
+    text: str
 
 
 def _bounded(
@@ -43,7 +51,7 @@ def _bounded(
             raise ValueError(f"must be in {text}")
         return value
 
-    return Annotated[float, AfterValidator(check)]
+    return Annotated[float, AfterValidator(check), AllowedRange(text)]
 
 
 Positive = _bounded(0.0, None, lo_open=True)
@@ -85,19 +93,25 @@ class Material(_Strict):
     friction: FrictionCoefficient = Field(0.5, description="grain–grain Coulomb µ")
     wall_friction: FrictionCoefficient = Field(0.5, description="grain–wall Coulomb µ_wall")
     rolling_friction: FrictionCoefficient = Field(0.0, description="rolling friction µ_r")
-    contact_model: Literal["hooke", "hertz"] = "hooke"
-    youngs_modulus: Optional[_bounded(0.0, None, lo_open=True, unit="Pa")] = None
-    poisson_ratio: _bounded(0.0, 0.5, hi_open=True) = 0.3
+    contact_model: Literal["hooke", "hertz"] = Field(
+        "hooke", description="'hooke' (linear spring–dashpot, thesis eq. 2.5) or 'hertz'"
+    )
+    youngs_modulus: Optional[_bounded(0.0, None, lo_open=True, unit="Pa")] = Field(
+        None, description="Young's modulus E [Pa] (hertz only)"
+    )
+    poisson_ratio: _bounded(0.0, 0.5, hi_open=True) = Field(0.3, description="Poisson ratio ν (hertz only)")
 
 
 
 class Rheology(_Strict):
     """µ(I) law (thesis eq. 4.4); defaults are the glass beads of the thesis."""
 
-    model: Literal["mu_i", "newtonian"] = "mu_i"
-    mu_s: _bounded(0.0, 5.0, lo_open=True) = 0.3819
-    mu_2: _bounded(0.0, 5.0, lo_open=True) = 0.6435
-    I0: _bounded(0.0, None, lo_open=True) = 0.279
+    model: Literal["mu_i", "newtonian"] = Field(
+        "mu_i", description="'mu_i' (eq. 4.4) or 'newtonian' (the Re check of Fig. 4.5)"
+    )
+    mu_s: _bounded(0.0, 5.0, lo_open=True) = Field(0.3819, description="static friction µs = tan 20.9°")
+    mu_2: _bounded(0.0, 5.0, lo_open=True) = Field(0.6435, description="limiting friction µ2 = tan 32.76°")
+    I0: _bounded(0.0, None, lo_open=True) = Field(0.279, description="inertial-number scale I0")
     packing_fraction: _bounded(0.0, 0.74048, lo_open=True) = Field(
         0.6, description="φ = ρ/ρ_s, bulk over solid density (at most the FCC packing 0.7405)"
     )
@@ -123,8 +137,8 @@ class SiloGeometry(_Strict):
     n_grains: Optional[Annotated[int, Field(ge=1, le=10_000_000)]] = Field(
         None, description="number of grains N (instead of fill_height)"
     )
-    periodic_x: bool = False
-    periodic_y: bool = False
+    periodic_x: bool = Field(False, description="periodic side boundaries along x (no x walls)")
+    periodic_y: bool = Field(False, description="periodic along y: quasi-2-D silo, slot orifice")
 
     @property
     def center(self) -> tuple[float, float]:
@@ -137,15 +151,19 @@ class CollisionGeometry(_Strict):
     """A binary collision: two grains head-on, or one grain on a flat wall (§2.4)."""
 
     kind: Literal["collision"] = "collision"
-    impact_velocity: _bounded(0.0, 100.0, lo_open=True, unit="m/s") = 0.1
-    target: Literal["grain", "wall"] = "grain"
+    impact_velocity: _bounded(0.0, 100.0, lo_open=True, unit="m/s") = Field(
+        0.1, description="approach speed [m/s]"
+    )
+    target: Literal["grain", "wall"] = Field("grain", description="'grain' (head-on pair) or 'wall'")
 
 
 class ChannelGeometry(_Strict):
     """A 2-D channel of height H: Couette, Poiseuille or the thesis's inlet channel (§4–5)."""
 
     kind: Literal["channel"] = "channel"
-    flow: Literal["couette", "poiseuille", "inlet"]
+    flow: Literal["couette", "poiseuille", "inlet"] = Field(
+        description="'couette' (§5.3), 'poiseuille' (§5.4) or 'inlet' (the ch. 4 channel)"
+    )
     height: Length = Field(description="channel height H [m]")
     length: Optional[Length] = Field(None, description="channel length L_x [m] (inlet: 3 H)")
     pressure: _bounded(0.0, None, lo_open=True, unit="Pa") = Field(
@@ -174,10 +192,14 @@ class Regularisation(_Strict):
     ``delta`` and ``gamma_min`` are dimensionless, in units of the flow's shear-rate scale.
     """
 
-    kind: Literal["sqrt", "floor", "clip", "partial"] = "sqrt"
-    delta: _bounded(0.0, 10.0, lo_open=True) = 1e-6
-    gamma_min: _bounded(0.0, 10.0, lo_open=True) = 1e-5
-    eta_max: Optional[_bounded(0.0, None, lo_open=True)] = None
+    kind: Literal["sqrt", "floor", "clip", "partial"] = Field(
+        "sqrt", description="sqrt(|γ̇|²+δ²), floor |γ̇| ≥ γ_min, η clipping, or Barker–Gray partial"
+    )
+    delta: _bounded(0.0, 10.0, lo_open=True) = Field(1e-6, description="δ of the sqrt form (final value)")
+    gamma_min: _bounded(0.0, 10.0, lo_open=True) = Field(1e-5, description="γ_min of the floor form")
+    eta_max: Optional[_bounded(0.0, None, lo_open=True)] = Field(
+        None, description="upper bound of η (dimensionless) for 'clip'"
+    )
     start: _bounded(0.0, 10.0, lo_open=True) = Field(
         1.0, description="continuation: first value of δ (or γ_min, 1/η_max), then divided down"
     )
@@ -200,8 +222,12 @@ class Numerics(_Strict):
         None, description="sampling interval of the requested outputs [s]; default: engine's"
     )
     cells: Annotated[int, Field(ge=2, le=100_000)] = Field(64, description="FEM cells across H")
-    cells_x: Optional[Annotated[int, Field(ge=1, le=100_000)]] = None
-    element_degree: Annotated[int, Field(ge=1, le=4)] = 2
+    cells_x: Optional[Annotated[int, Field(ge=1, le=100_000)]] = Field(
+        None, description="FEM cells along the channel (2-D); default from the aspect ratio"
+    )
+    element_degree: Annotated[int, Field(ge=1, le=4)] = Field(
+        2, description="velocity degree k (Taylor–Hood Pk–Pk-1 in 2-D)"
+    )
     reduction: Literal["1d", "2d"] = Field(
         "1d", description="fully developed flows: 1-D cross-section or full 2-D domain"
     )
@@ -214,13 +240,21 @@ class Numerics(_Strict):
         "mixed for 1-D with the full divergence, primal otherwise",
     )
     regularisation: Regularisation = Regularisation()
-    newton_rtol: _bounded(0.0, 1.0, lo_open=True, hi_open=True) = 1e-10
-    newton_max_iterations: Annotated[int, Field(ge=1, le=10_000)] = 100
-    time_step: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = None
+    newton_rtol: _bounded(0.0, 1.0, lo_open=True, hi_open=True) = Field(
+        1e-10, description="Newton: relative residual tolerance"
+    )
+    newton_max_iterations: Annotated[int, Field(ge=1, le=10_000)] = Field(
+        100, description="Newton: iterations per continuation level"
+    )
+    time_step: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+        None, description="explicit time step [s] (FEM transient; DEM expert override)"
+    )
     pressure_floor: _bounded(0.0, 1.0) = Field(
         1e-3, description="floor on P/P0 near a free surface (keeps I finite)"
     )
-    wall_time_limit: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = None
+    wall_time_limit: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+        None, description="stop the solver after this many wall-clock seconds (a failure)"
+    )
 
 
 # --------------------------------------------------------------------------- scene
@@ -237,17 +271,23 @@ ENGINE_GEOMETRIES: dict[str, frozenset[str]] = {
 class Scene(_Strict):
     """A validated scene. Build with :func:`orchestrator.scene.load_scene` or ``Scene(**dict)``."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
-    engine: EngineName
-    description: str = ""
-    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 12345
-    gravity: _bounded(0.0, 1000.0, lo_open=True, unit="m/s²") = 9.81
-    effects: tuple[Effect, ...] = ()
-    outputs: tuple[Output, ...] = ()
-    material: Material
-    rheology: Rheology = Rheology()
-    geometry: Geometry
-    numerics: Numerics = Numerics()
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")] = Field(
+        description="names the results folder <name>-<hash>: letters, digits, _ . -"
+    )
+    engine: EngineName = Field(description="liggghts | native | fenicsx | analytic")
+    description: str = Field("", description="free text, kept in scene.toml")
+    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = Field(
+        12345, description="random seed (insertion positions): same seed, same run"
+    )
+    gravity: _bounded(0.0, 1000.0, lo_open=True, unit="m/s²") = Field(
+        9.81, description="g [m/s²], used only with the 'gravity' effect"
+    )
+    effects: tuple[Effect, ...] = Field((), description="what is simulated (see the tables below)")
+    outputs: tuple[Output, ...] = Field((), description="what is written and analysed")
+    material: Material = Field(description="grains and contact law")
+    rheology: Rheology = Field(Rheology(), description="µ(I) law of the continuum")
+    geometry: Geometry = Field(description="silo, collision or channel, chosen by kind")
+    numerics: Numerics = Field(Numerics(), description="discretisation and solver controls")
 
     @model_validator(mode="after")
     def _consistent(self) -> "Scene":

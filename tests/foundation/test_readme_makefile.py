@@ -39,3 +39,11 @@ def test_install_is_idempotent_once_installed():
     assert res.returncode == 0
     # -n prints the system-packages check (a read-only dpkg query) but no venv/pip step
     assert "pip install" not in res.stdout, res.stdout
+
+
+def test_scene_reference_is_current():
+    from orchestrator.scene.reference import scene_reference_markdown
+
+    assert (ROOT / "docs" / "scenes.md").read_text() == scene_reference_markdown(), (
+        "docs/scenes.md is stale: python -m orchestrator.scene.reference > docs/scenes.md"
+    )

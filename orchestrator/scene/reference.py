@@ -1,0 +1,103 @@
+"""The scene reference (docs/scenes.md), generated from the model so it cannot drift from it."""
+
+from __future__ import annotations
+
+from typing import Any, Literal, get_args, get_origin
+
+from pydantic import BaseModel
+from pydantic_core import PydanticUndefined
+
+from orchestrator.scene.effects import EFFECT_NEEDS, GEOMETRY_EFFECTS, OUTPUT_RULES
+from orchestrator.scene.model import (
+    AllowedRange,
+    ChannelGeometry,
+    CollisionGeometry,
+    Material,
+    Numerics,
+    Regularisation,
+    Rheology,
+    Scene,
+    SiloGeometry,
+)
+
+SECTIONS: tuple[tuple[str, type[BaseModel]], ...] = (
+    ("top level", Scene),
+    ("[material]", Material),
+    ("[rheology]", Rheology),
+    ("[geometry] kind = \"silo\"", SiloGeometry),
+    ("[geometry] kind = \"collision\"", CollisionGeometry),
+    ("[geometry] kind = \"channel\"", ChannelGeometry),
+    ("[numerics]", Numerics),
+    ("[numerics.regularisation]", Regularisation),
+)
+
+
+def _default(info: Any) -> str:
+    if info.default is PydanticUndefined:
+        return "required"
+    value = info.default
+    if isinstance(value, BaseModel):
+        return "(section)"
+    if isinstance(value, float):
+        return f"`{value:g}`"
+    return f"`{value!r}`" if value not in (None, ()) else "—"
+
+
+def _allowed(info: Any) -> str:
+    """The allowed values: an interval, a choice of literals, or the integer bounds."""
+    found = [m.text for m in _metadata(info) if isinstance(m, AllowedRange)]
+    if found:
+        return found[0]
+    bounds = {type(m).__name__: getattr(m, type(m).__name__.lower(), None) for m in _metadata(info)}
+    if "Ge" in bounds or "Le" in bounds:
+        return f"[{bounds.get('Ge', '-inf')}, {bounds.get('Le', 'inf')}] (integer)"
+    args = get_args(info.annotation)
+    if get_origin(info.annotation) is Literal:
+        return " \\| ".join(f"`{a}`" for a in args)
+    if info.annotation is bool:
+        return "`true` \\| `false`"
+    return ""
+
+
+def _metadata(info: Any) -> list[Any]:
+    """Constraint objects of a field, looking through Optional[...] and Annotated[...]."""
+    found = list(info.metadata)
+    stack = [info.annotation]
+    while stack:
+        tp = stack.pop()
+        found += list(getattr(tp, "__metadata__", ()))
+        stack += [a for a in get_args(tp) if a is not type(None)]
+    return found
+
+
+def scene_reference_markdown() -> str:
+    """Markdown tables of every scene field (type, default, meaning) and the effects/outputs rules."""
+    lines = [
+        "# Scene reference",
+        "",
+        "Generated from `orchestrator/scene/model.py` by `python -m orchestrator.scene.reference`;",
+        "a test fails when this file and the model disagree. SI units throughout.",
+        "",
+    ]
+    for title, model in SECTIONS:
+        lines += [f"## {title}", "", "| field | default | allowed | meaning |", "|---|---|---|---|"]
+        for name, info in model.model_fields.items():
+            if name == "kind":
+                continue
+            lines.append(f"| `{name}` | {_default(info)} | {_allowed(info)} | {info.description or ''} |")
+        lines.append("")
+    lines += ["## Effects by geometry", "", "| geometry | effects it can use |", "|---|---|"]
+    for kind, effects in GEOMETRY_EFFECTS.items():
+        lines.append(f"| {kind} | {', '.join(sorted(e.value for e in effects))} |")
+    lines += ["", "| effect | needs |", "|---|---|"]
+    for effect, needs in EFFECT_NEEDS.items():
+        lines.append(f"| {effect.value} | {', '.join(sorted(n.value for n in needs))} |")
+    lines += ["", "## Outputs", "", "| output | geometries | needs effects | why |", "|---|---|---|---|"]
+    for output, rule in OUTPUT_RULES.items():
+        needs = ", ".join(sorted(n.value for n in rule.needs)) or "—"
+        lines.append(f"| {output.value} | {', '.join(sorted(rule.geometries))} | {needs} | {rule.why} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(scene_reference_markdown(), end="")

@@ -122,6 +122,44 @@ def run(
 
 
 @app.command()
+def validate(
+    scene_file: Path = typer.Argument(..., help="Scene TOML file."),
+    set_: Optional[List[str]] = SetOption,
+    as_json: bool = JsonOption,
+) -> None:
+    """Check a scene without running it; print its run folder name and derived quantities
+    (Λ, ε, α or β for channels; t_c, e_n, k_n, γ_n and dt/t_c for DEM contacts)."""
+    from orchestrator.engines import get_engine
+    from orchestrator.scene import load_scene, run_directory_name
+    from orchestrator.scene.derived import derived_summary
+
+    try:
+        scene = load_scene(scene_file, set_ or [])
+        get_engine(scene.engine).check(scene)
+        derived = derived_summary(scene)
+    except GrainflowError as exc:
+        _fail(exc, as_json)
+        return
+    report = {"status": "ok", "run_dir_name": run_directory_name(scene), "derived": derived}
+    if as_json:
+        _emit_json(report)
+        return
+    typer.echo(f"valid: {scene_file} → results/{report['run_dir_name']}/")
+    for key, value in _flatten(derived).items():
+        typer.echo(f"  {key:40s} {value:.6g}" if isinstance(value, float) else f"  {key:40s} {value}")
+
+
+def _flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+@app.command()
 def deck(
     scene_file: Path = typer.Argument(..., help="Scene TOML file with engine = 'liggghts'."),
     out: Path = typer.Option(Path("deck"), "--out", "-o", help="Folder for the deck and meshes."),

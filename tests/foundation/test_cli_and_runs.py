@@ -83,7 +83,7 @@ def test_check_json_reports_real_versions(tmp_path):
 
 
 def test_every_subcommand_has_help(tmp_path):
-    for sub in ("run", "deck", "study", "report", "check", "theory"):
+    for sub in ("run", "validate", "deck", "study", "report", "check", "theory"):
         res = grainflow(sub, "--help", cwd=tmp_path)
         assert res.returncode == 0 and "Usage" in res.stdout, sub
 
@@ -130,3 +130,14 @@ def test_failed_engine_is_recorded_in_manifest(tmp_path, couette):
     manifest = json.loads(run.manifest_path.read_text())
     assert manifest["status"] == "failed" and "RuntimeError: half-way" in manifest["error"]
     assert (run.path / "tables" / "partial.csv").exists() and not run.metrics_path.exists()
+
+
+def test_validate_shows_derived_groups_without_running(tmp_path):
+    res = grainflow("validate", str(SCENES / "couette_analytic.toml"), "--json", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    # Λ = H/d, ε = φ ρs g d / P0, α = U0 / sqrt(P0/ρs) from the scene's numbers
+    assert out["derived"]["lambda"] == pytest.approx(5e-3 / 5e-4)
+    assert out["derived"]["eps"] == pytest.approx(0.6 * 2500 * 9.81 * 5e-4 / 1000)
+    assert out["derived"]["alpha"] == pytest.approx(0.1 / (1000 / 2500) ** 0.5)
+    assert out["run_dir_name"].startswith("couette_analytic-") and not list(tmp_path.iterdir())

@@ -1,0 +1,133 @@
+"""One fenicsx run: set up, solve, compare with the semi-analytic profiles, write the outputs.
+
+All ranks solve; rank 0 writes profile.csv, figures and returns the same metrics as every rank.
+A result is written only after the solver converged, so no NaN field is ever left as a result.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Optional
+
+import numpy as np
+import pandas as pd
+from mpi4py import MPI
+
+from orchestrator.engines.fenicsx import channel1d, setup
+from orchestrator.figures import profile_figure
+from orchestrator.io.rundir import RunDirectory
+from orchestrator.errors import SolverError
+from orchestrator.scene import Output, Scene
+from orchestrator.scene.derived import channel_groups, mu_i_rheology
+from orchestrator.theory.couette import solve_couette
+from orchestrator.theory.errors import DomainError
+from orchestrator.theory.poiseuille import solve_poiseuille
+
+
+def run_scene(scene: Scene, run: RunDirectory, comm: MPI.Comm = MPI.COMM_WORLD) -> dict[str, Any]:
+    """Solve ``scene`` and write its outputs into ``run``; return the metrics."""
+    if scene.geometry.flow == "inlet":
+        from orchestrator.engines.fenicsx import channel2d
+
+        return channel2d.run_scene(scene, run, comm)
+    return _run_1d(scene, run, comm)
+
+
+def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
+    """Iteration counts, residuals and timing common to every solve."""
+    final = [r for r in history.records if r.converged][-1]
+    return {
+        "converged": True,
+        "newton_iterations": history.newton_iterations,
+        "picard_iterations": history.picard_iterations,
+        "residuals": final.residuals,
+        "final_residual": history.final_residual,
+        "reference_residual": history.f_ref,
+        "relative_residual": history.final_residual / history.f_ref,
+        "stalled_at_roundoff": history.stalled,
+        "continuation": [{k: v for k, v in r.as_dict().items() if k != "residuals"}
+                         for r in history.records],
+        "wall_time": round(wall, 4),
+        "mpi_processes": comm.size,
+    }
+
+
+def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
+    problem = setup.channel_1d(scene)
+    fields: Optional[str] = str(run.work / "fields.xdmf") if scene.wants(Output.FIELDS) else None
+    if fields is not None and comm.rank == 0:
+        run.work  # create the folder before the collective write
+    comm.barrier()
+    t0 = time.perf_counter()
+    result = channel1d.solve(problem, comm, fields_path=fields)
+    wall = time.perf_counter() - t0
+    if not (np.all(np.isfinite(result.u)) and np.all(np.isfinite(result.shear_rate))):
+        raise SolverError("the converged solution has non-finite values; nothing written")
+
+    groups = channel_groups(scene)
+    num = scene.numerics
+    metrics: dict[str, Any] = {
+        **groups, "flow": problem.flow, "engine": "fenicsx",
+        "formulation": "mixed" if problem.mixed else "primal",
+        "stress_divergence": num.stress_divergence,
+        "regularisation": problem.regularisation, "delta": problem.target,
+        "delta_reached": result.history.reached,
+        "cells": problem.cells, "element_degree": problem.degree, "dofs": result.dofs,
+        "cell_size": 1.0 / problem.cells,
+        **solver_metrics(result.history, wall, comm),
+    }
+    curves = {"fenicsx": (result.y, result.u)}
+    rheology = mu_i_rheology(scene)
+    if problem.flow == "couette":
+        metrics.update(_couette_metrics(problem, result, rheology, curves))
+    else:
+        metrics.update(_poiseuille_metrics(problem, result, rheology, curves))
+    if comm.rank == 0:
+        profile = pd.DataFrame({"y": result.y, "u": result.u, "shear_rate": result.shear_rate})
+        if scene.wants(Output.PROFILE):
+            run.write_table("profile", profile, folder=None)
+            run.save_figure("profile", profile_figure(
+                f"{scene.name}: fenicsx vs semi-analytic", curves,
+                xlabel=r"$u^*$", ylabel=r"$y^* = y/H$"))
+    return metrics
+
+
+def _couette_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1DResult,
+                     rheology: Any, curves: dict) -> dict[str, Any]:
+    exact = solve_couette(problem.lam, problem.eps, problem.drive, rheology)
+    reference = exact.velocity(result.y)
+    curves["semi-analytic"] = (result.y, reference)
+    height = channel1d.static_height(result.y, result.shear_rate)
+    lam_c = channel1d.lambda_c_from_stress(result.shear_stress, problem.eps, rheology.mu_s)
+    return {
+        "l2_error": channel1d.relative_l2(result.y, result.u, reference),
+        "k1": result.shear_stress, "k1_semi_analytic": exact.k1,
+        "static_height": height, "static_height_semi_analytic": exact.static_height,
+        "static_height_error_cells": abs(height - exact.static_height) * problem.cells,
+        # k1 = µs(1 + εΛ_c) holds only when a static layer exists (Λ >= Λ_c)
+        "lambda_c": lam_c if height > 0.0 else None,
+        "lambda_c_semi_analytic": exact.lambda_c,
+    }
+
+
+def _poiseuille_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1DResult,
+                        rheology: Any, curves: dict) -> dict[str, Any]:
+    u_max = float(np.max(result.u))
+    metrics: dict[str, Any] = {"u_max": u_max,
+                               "plug_half_width": channel1d.plug_half_width(result.y, result.shear_rate)}
+    for variant in ("consistent", "thesis"):
+        try:
+            exact = solve_poiseuille(problem.drive, problem.lam, variant, rheology)
+        except DomainError as exc:
+            metrics[f"{variant}_undefined"] = str(exc)
+            continue
+        reference = exact.velocity(result.y)
+        curves[f"semi-analytic ({variant})"] = (result.y, reference)
+        metrics[f"u_max_{variant}"] = exact.u_max
+        metrics[f"plug_half_width_{variant}"] = exact.plug_half_width
+        metrics[f"flows_{variant}"] = exact.flows
+        if exact.flows:
+            metrics[f"l2_error_{variant}"] = channel1d.relative_l2(result.y, result.u, reference)
+            metrics[f"u_max_rel_diff_{variant}"] = (u_max - exact.u_max) / exact.u_max
+    metrics["l2_error"] = metrics.get("l2_error_consistent")
+    return metrics

@@ -1,0 +1,158 @@
+"""Weak forms of the dimensionless, regularised µ(I) equations (thesis §4.2, ch. 5), in UFL.
+
+Conventions (thesis §4.2): γ̇_ij = ∂_i u_j + ∂_j u_i = 2 D_ij, |γ̇| = sqrt(γ̇_ij γ̇_ij / 2),
+τ = µ(I) P γ̇/|γ̇| = 2 η D with η = µ(I) P/|γ̇|, I = |γ̇| d / sqrt(P/ρs) (4.2), and
+µ(I) = µs + (µ2 - µs) I/(I0 + I) (4.4, written I-first so that I = 0 is harmless).
+
+Everything is dimensionless: lengths by H, velocities by the scene's velocity scale U, stresses
+and pressure by P0, so that I = c |γ̇*| / sqrt(P*) with c = U d/(H sqrt(P0/ρs)) (c = α/Λ for
+Couette, β/Λ for Poiseuille). The regularised magnitude |γ̇|_r replaces |γ̇| everywhere (in η and
+in I); ``eps_reg`` is its parameter (δ, γ_min or µs/η_max, see :func:`regularised_rate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import ufl
+
+#: keeps the derivative of sqrt finite at γ̇ = 0 for the 'floor' and 'clip' regularisations
+#: (which are not smooth anyway); far below any shear rate the solver resolves.
+SQRT_GUARD = 1e-30
+
+
+@dataclass(frozen=True)
+class MuI:
+    """µ(I) parameters (4.4) and the dimensionless inertial-number coefficient c."""
+
+    mu_s: float
+    mu_2: float
+    I0: float
+    c: float
+
+    def mu(self, rate: Any, pressure: Any) -> Any:
+        """µ(I) with I = c·rate/sqrt(P): µs + (µ2-µs) c·rate/(I0 sqrt(P) + c·rate) (no 1/P)."""
+        cr = self.c * rate
+        return self.mu_s + (self.mu_2 - self.mu_s) * cr / (self.I0 * ufl.sqrt(pressure) + cr)
+
+    def inertial_number(self, rate: Any, pressure: Any) -> Any:
+        """I = c |γ̇*| / sqrt(P*) (4.2, dimensionless)."""
+        return self.c * rate / ufl.sqrt(pressure)
+
+
+def rate_squared_1d(u: Any) -> Any:
+    """|γ̇|² for u = u(y) e_x: γ̇_xy = γ̇_yx = u', so |γ̇|² = u'²."""
+    return u.dx(0) ** 2
+
+
+def rate_squared(u: Any) -> Any:
+    """|γ̇|² = γ̇:γ̇/2 = 2 D(u):D(u)."""
+    D = ufl.sym(ufl.grad(u))
+    return 2.0 * ufl.inner(D, D)
+
+
+def regularised_rate(rate_sq: Any, kind: str, eps_reg: Any, mu: MuI | None = None,
+                     pressure: Any = None) -> Any:
+    """|γ̇|_r, the magnitude that replaces |γ̇| in η = µ(I) P/|γ̇| (PHYSICS.md §3).
+
+    * ``sqrt``  : sqrt(|γ̇|² + δ²) (sedFoam; smooth), ``eps_reg`` = δ;
+    * ``floor`` : max(|γ̇|, γ_min) (the thesis's gammaMin, Annex A), ``eps_reg`` = γ_min;
+    * ``clip``  : max(|γ̇|, µ(I)P/η_max), i.e. η = min(µ(I)P/|γ̇|, η_max) (Basilisk),
+      ``eps_reg`` = 1/η_max (dimensionless, in units of P0 H/U).
+    """
+    if kind == "sqrt":
+        return ufl.sqrt(rate_sq + eps_reg**2)
+    bare = ufl.sqrt(rate_sq + SQRT_GUARD**2)
+    if kind == "floor":
+        return ufl.max_value(bare, eps_reg)
+    if kind == "clip":
+        assert mu is not None and pressure is not None
+        return ufl.max_value(bare, mu.mu(bare, pressure) * pressure * eps_reg)
+    raise ValueError(f"unknown regularisation kind {kind!r}")
+
+
+# ----------------------------------------------------------------------------- 1-D, fully developed
+def mixed_1d(u: Any, s: Any, v: Any, t: Any, *, mu: MuI, pressure: Any, load: Any,
+             kind: str, eps_reg: Any, dx: Any) -> Any:
+    """Fully developed shear flow (5.1), mixed form: unknowns u*(y*) and s = γ̇/|γ̇|_r ∈ [-1, 1].
+
+        ∫ µ(I) P s v' dy = ∫ f v dy             (momentum, d τ/dy + f = 0, τ = µ(I) P s)
+        ∫ (s |γ̇|_r - γ̇) t dy = 0                (constitutive law, multiplied out)
+
+    Writing the law as s |γ̇|_r = γ̇ (Aposporidis et al., CMAME 2011, for Bingham) keeps every
+    Jacobian entry bounded as δ → 0, whereas η = µP/|γ̇|_r grows like 1/δ in a plug: this is
+    what lets Newton reach δ = 1e-8 (docs/fenicsx.md).
+    """
+    rate = regularised_rate(rate_squared_1d(u), kind, eps_reg, mu, pressure)
+    momentum = mu.mu(rate, pressure) * pressure * s * v.dx(0) * dx - load * v * dx
+    constitutive = (s * rate - u.dx(0)) * t * dx
+    return momentum + constitutive
+
+
+def primal_1d(u: Any, v: Any, *, mu: MuI, pressure: Any, load: Any, kind: str, eps_reg: Any,
+              dx: Any, thesis: bool = False) -> Any:
+    """Fully developed shear flow (5.1), velocity-only form with η = µ(I) P/|γ̇|_r.
+
+    full   : ∫ η u' v' dy = ∫ f v dy                  (d/dy(η u') + f = 0)
+    thesis : ∫ η u' v' + η' u' v dy = ∫ f v dy         (η u'' + f = 0, eq. 4.8 drops ∇η)
+    """
+    eta = viscosity_1d(u, mu=mu, pressure=pressure, kind=kind, eps_reg=eps_reg)
+    form = eta * u.dx(0) * v.dx(0) * dx - load * v * dx
+    if thesis:
+        form += eta.dx(0) * u.dx(0) * v * dx
+    return form
+
+
+def viscosity_1d(u: Any, *, mu: MuI, pressure: Any, kind: str, eps_reg: Any) -> Any:
+    """η* = µ(I) P*/|γ̇*|_r for u = u(y) e_x."""
+    rate = regularised_rate(rate_squared_1d(u), kind, eps_reg, mu, pressure)
+    return mu.mu(rate, pressure) * pressure / rate
+
+
+def picard_mixed_1d(u: Any, s: Any, du: Any, ds: Any, v: Any, t: Any, *, mu: MuI, pressure: Any,
+                    kind: str, eps_reg: Any, dx: Any) -> Any:
+    """Picard (frozen µ and |γ̇|_r) Jacobian of :func:`mixed_1d`; used as SNES Jacobian it makes
+    each step the linear solve of the Kačanov iteration."""
+    rate = regularised_rate(rate_squared_1d(u), kind, eps_reg, mu, pressure)
+    return (mu.mu(rate, pressure) * pressure * ds * v.dx(0) + (ds * rate - du.dx(0)) * t) * dx
+
+
+def picard_primal_1d(u: Any, du: Any, v: Any, *, mu: MuI, pressure: Any, kind: str, eps_reg: Any,
+                     dx: Any) -> Any:
+    """Picard (frozen η) Jacobian of :func:`primal_1d` (full divergence)."""
+    eta = viscosity_1d(u, mu=mu, pressure=pressure, kind=kind, eps_reg=eps_reg)
+    return eta * du.dx(0) * v.dx(0) * dx
+
+
+# ----------------------------------------------------------------------------- 2-D, Taylor–Hood
+def viscosity(u: Any, p: Any, *, mu: MuI | None, newtonian: float | None, pressure_floor: float,
+              kind: str, eps_reg: Any) -> Any:
+    """η* = µ(I) P*/|γ̇*|_r with P* = max(p*, floor) (free surfaces, P → 0), or a constant."""
+    if newtonian is not None:
+        return newtonian
+    assert mu is not None
+    pressure = ufl.max_value(p, pressure_floor)
+    rate = regularised_rate(rate_squared(u), kind, eps_reg, mu, pressure)
+    return mu.mu(rate, pressure) * pressure / rate
+
+
+def stokes_like_2d(u: Any, p: Any, v: Any, q: Any, *, eta: Any, thesis: bool, outflow_pressure: Any,
+                   n: Any, ds_out: Any, dx: Any) -> Any:
+    """Steady incompressible µ(I) flow, -∇·(-pI + τ) = 0, ∇·u = 0, weak form.
+
+    full   : ∫ 2η D(u):D(v) - p ∇·v - q ∇·u dx + ∫_out P_out n·v ds    ((-pI + 2ηD) n = -P_out n)
+    thesis : ∫ η ∇u:∇v + (∇u ∇η)·v - p ∇·v - q ∇·u dx + ∫_out P_out n·v ds
+             (η ∇²u of eq. 4.8, integrated by parts; natural condition -p n + η ∂u/∂n = -P_out n,
+             the thesis's outflow condition)
+    """
+    if thesis:
+        viscous = eta * ufl.inner(ufl.grad(u), ufl.grad(v)) + ufl.inner(ufl.grad(u) * ufl.grad(eta), v)
+    else:
+        viscous = 2.0 * eta * ufl.inner(ufl.sym(ufl.grad(u)), ufl.sym(ufl.grad(v)))
+    return (viscous - p * ufl.div(v) - q * ufl.div(u)) * dx + outflow_pressure * ufl.inner(n, v) * ds_out
+
+
+def inertia_2d(u: Any, u_old: Any, v: Any, *, density: float, dt: Any, dx: Any) -> Any:
+    """φα²(∂u/∂t + u·∇u)·v, backward Euler in time (density = ρU²/P0, dimensionless)."""
+    return density * ufl.inner((u - u_old) / dt + ufl.grad(u) * u, v) * dx

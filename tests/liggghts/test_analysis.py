@@ -1,0 +1,91 @@
+"""Analysis functions on inputs whose answer is known exactly (no solver)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from orchestrator.analysis.collision import measure_collision
+from orchestrator.analysis.discharge import block_average_rate, steady_window
+from orchestrator.analysis.packing import slab_packing_fraction, sphere_slab_volume
+from orchestrator.analysis.profiles import ProfileAccumulator, fit_b_of_z
+from orchestrator.theory.silo import kinematic_velocity
+
+
+@pytest.mark.parametrize("c", [-0.7, -0.2, 0.0, 0.3, 0.55, 0.95, 1.4])
+def test_sphere_slab_volume_matches_quadrature(c):
+    r, a, b = 0.5, 0.1, 0.9
+    exact, _ = quad(lambda z: math.pi * max(r * r - (z - c) ** 2, 0.0), a, b, points=[c - r, c + r])
+    assert sphere_slab_volume(np.array([c]), r, a, b)[0] == pytest.approx(exact, rel=1e-12, abs=1e-15)
+
+
+def test_sphere_slab_volume_limits():
+    r = 0.3
+    assert sphere_slab_volume(np.array([0.0]), r, -1, 1)[0] == pytest.approx(4 / 3 * math.pi * r**3)
+    assert sphere_slab_volume(np.array([0.0]), r, 0, 1)[0] == pytest.approx(2 / 3 * math.pi * r**3)
+    assert sphere_slab_volume(np.array([5.0]), r, 0, 1)[0] == 0.0
+
+
+def test_slab_packing_of_a_simple_cubic_lattice():
+    """Simple cubic lattice of spacing d: φ = π/6 in any slab of whole layers."""
+    d = 1.0
+    g = np.arange(0.5, 10, d)
+    x, y, z = (a.ravel() for a in np.meshgrid(g, g, g, indexing="ij"))
+    phi = slab_packing_fraction(x, y, z, d / 2, (2.0, 8.0, 2.0, 8.0), 3.0, 5.0)
+    assert phi == pytest.approx(math.pi / 6, rel=1e-12)
+
+
+def test_steady_window_finds_the_end_of_a_transient():
+    t = np.linspace(0, 1, 2001)
+    rng = np.random.default_rng(1)
+    count = np.where(t < 0.2, 0.0, 1000 * (t - 0.2)) + rng.normal(0, 0.3, t.size)
+    window = steady_window(t, count)
+    assert 0.2 <= window.start <= 0.3 and window.end == 1.0 and "MSER" in window.criterion
+    rate = block_average_rate(t, count, window.start, window.end)
+    assert abs(rate.mean - 1000) < rate.ci95 < 20
+
+
+def test_block_ci_covers_the_true_rate():
+    """A Poisson discharge at 500/s: the 95 % CI covers 500 in about 95 % of realisations."""
+    rng = np.random.default_rng(7)
+    covered = 0
+    for _ in range(200):
+        arrivals = np.cumsum(rng.exponential(1 / 500, 400))
+        t = np.linspace(0, arrivals[-1] * 0.99, 1000)
+        count = np.searchsorted(arrivals, t)
+        est = block_average_rate(t, count, t[0], t[-1])
+        covered += abs(est.mean - 500) <= est.ci95
+    assert 0.88 <= covered / 200 <= 0.99
+
+
+def test_collision_measurement_of_an_analytic_damped_contact():
+    """Linear spring-dashpot, solved exactly: the measurement returns its e_n and t_c."""
+    e, tc, v0, gap = 0.8, 1e-3, 1.0, 1e-4
+    gamma = -2 * math.log(e) / tc
+    omega = math.pi / tc
+    t = np.linspace(0, gap / v0 + 1.5 * tc, 4001)
+    tau = t - gap / v0
+    delta = np.where(tau > 0, v0 / omega * np.exp(-gamma * tau / 2) * np.sin(omega * tau), v0 * tau)
+    ddelta = np.where(tau > 0, v0 * np.exp(-gamma * tau / 2) * (np.cos(omega * tau) - gamma / (2 * omega) * np.sin(omega * tau)), v0)
+    after = tau > tc
+    v_out = v0 * e
+    delta = np.where(after, -v_out * (tau - tc), delta)
+    ddelta = np.where(after, -v_out, ddelta)
+    m = measure_collision(t, 1.0 - delta, 1.0, -ddelta)
+    assert m.restitution == pytest.approx(e, rel=1e-3) and m.contact_time == pytest.approx(tc, rel=1e-3)
+
+
+def test_kinematic_fit_recovers_b():
+    b_true, q = 1.5e-3, 2e-5
+    heights = np.array([2e-3, 5e-3, 1e-2])
+    acc = ProfileAccumulator(heights, np.linspace(-0.02, 0.02, 161), band=1e-3, kernel=1e-4)
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-0.02, 0.02, 60000)
+    for zk in heights:
+        z = np.full_like(x, zk)
+        acc.add(x, z, -kinematic_velocity(x, zk, b_true, q, dim=2))
+    fit = fit_b_of_z(heights, acc.x_grid, acc.profiles(), 0.0)
+    np.testing.assert_allclose(fit.b, b_true, rtol=0.03)

@@ -1,0 +1,149 @@
+"""Rendered decks: golden files, and the effects/outputs rules seen in the deck text.
+
+Regenerate the golden decks after an intended change with GRAINFLOW_REGEN_GOLDEN=1.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.engines.liggghts import geometry as geom
+from orchestrator.engines.liggghts.deck import build_deck
+from orchestrator.engines.liggghts.engine import LiggghtsEngine
+from orchestrator.errors import InputError
+
+from .conftest import scene
+
+GOLDEN = Path(__file__).parent / "golden"
+
+
+def _volatile(text: str) -> str:
+    """The version line changes with every release; the rest must not change silently."""
+    return re.sub(r"^# grainflow \S+:", "# grainflow <version>:", text, flags=re.M)
+
+
+@pytest.mark.parametrize("name", ["collision_liggghts", "silo_small", "silo_thesis"])
+def test_golden_decks(name):
+    text = _volatile(build_deck(scene(name)).text)
+    golden = GOLDEN / f"{name}.in"
+    if os.environ.get("GRAINFLOW_REGEN_GOLDEN"):
+        golden.write_text(text)
+    assert text == golden.read_text(), f"deck of {name} changed; GRAINFLOW_REGEN_GOLDEN=1 to accept"
+
+
+def _commands(text: str) -> list[str]:
+    return [line for line in text.splitlines() if line and not line.startswith("#")]
+
+
+def test_without_friction_no_tangential_history():
+    text = build_deck(scene("silo_small", 'effects=["gravity", "recycling"]', 'outputs=["flow_rate"]')).text
+    commands = "\n".join(_commands(text))
+    assert "tangential history" not in commands
+    assert "pair_style      gran model hooke/stiffness tangential no_history" in commands
+    assert "coefficientFriction peratomtypepair 2 0 0 0 0" in commands
+
+
+def test_wall_friction_alone_keeps_history_on_walls_only():
+    text = build_deck(scene("silo_small", 'effects=["gravity", "wall_friction", "recycling"]',
+                            'outputs=["flow_rate"]')).text
+    pair = next(c for c in _commands(text) if c.startswith("pair_style"))
+    walls = [c for c in _commands(text) if "wall/gran" in c]
+    assert "no_history" in pair and all("tangential history" in w for w in walls)
+
+
+def test_without_gravity_no_gravity_fix():
+    text = build_deck(scene("collision_liggghts")).text
+    assert not any(c.startswith("fix") and " gravity " in f"{c} " for c in _commands(text))
+    with_g = build_deck(scene("collision_liggghts", 'effects=["gravity"]')).text
+    assert "fix             gravity all gravity 9.81 vector 0 0 -1" in with_g
+
+
+def test_rotation_selects_the_integrator():
+    rotating = build_deck(scene("silo_small")).text
+    assert "fix             integrate all nve/sphere" in rotating
+    fixed = build_deck(scene("silo_small", 'effects=["gravity", "friction", "recycling"]',
+                             'outputs=["flow_rate"]')).text
+    assert "fix             integrate all nve\n" in fixed
+
+
+def test_rolling_friction_effect():
+    text = build_deck(scene("silo_small", 'effects=["gravity", "friction", "rotation", "rolling_friction"]',
+                            "material.rolling_friction=0.1", 'outputs=["flow_rate"]')).text
+    assert "rolling_friction cdt" in next(c for c in _commands(text) if c.startswith("pair_style"))
+    assert "coefficientRollingFriction peratomtypepair 2 0.1 0.1 0.1 0.1" in text
+
+
+def test_dump_only_for_outputs_that_need_particles():
+    flow_only = build_deck(scene("silo_small", 'outputs=["flow_rate"]')).text
+    assert "dump" not in "\n".join(_commands(flow_only))
+    packing = build_deck(scene("silo_small", 'outputs=["orifice_packing"]')).text
+    dump = next(c for c in _commands(packing) if c.startswith("dump "))
+    assert dump.split()[6:] == ["x", "y", "z", "radius"]
+    assert "dump_modify     grains region sampled" in packing
+    assert "massflow" not in packing  # no counting without flow_rate
+
+
+def test_no_recycling_no_reinsertion():
+    text = build_deck(scene("silo_small", 'effects=["gravity", "friction"]', 'outputs=["flow_rate"]')).text
+    assert "fix recycle" not in text and "delete_atoms    region below" in text
+    assert "seeds.txt" not in build_deck(scene("silo_small", 'effects=["gravity"]',
+                                               'outputs=["flow_rate"]')).files
+
+
+def test_deck_comments_show_derived_values():
+    text = build_deck(scene("silo_small")).text
+    assert "t_c = 0.0002 s, e_n = 0.885, k_n = 20.21690412 N/m" in text  # grain–grain
+    assert "k_n = 40.43380825 N/m" in text  # grain–wall: m_ij = m, same t_c
+    assert "dt = 4e-06 s = 0.02 t_c" in text
+
+
+def test_periodic_sides_have_no_side_walls():
+    text = build_deck(scene("silo_small", "geometry.periodic_y=true", "geometry.orifice_y=6e-3")).text
+    assert "boundary        f p f" in text
+    assert "yplane" not in text and "xplane" in text
+
+
+@pytest.mark.parametrize(("np_", "grid"), [(1, (1, 1, 1)), (2, (2, 1, 1)), (4, (2, 2, 1)), (3, (3, 1, 1))])
+def test_processor_grid_splits_the_floor_not_z(np_, grid):
+    assert geom.processor_grid(np_, 0.0125, 0.0125) == grid
+    assert f"processors      {' '.join(map(str, grid))}" in build_deck(scene("silo_small"), np_).text
+
+
+def test_floor_mesh_has_the_orifice_cut_out():
+    geo = scene("silo_small").geometry
+    tri = geom.floor_triangles(geo)
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    assert len(tri) == 16
+    assert area.sum() == pytest.approx(geo.width_x * geo.width_y - geo.orifice_x * geo.orifice_y, rel=1e-12)
+    centroids = tri.mean(axis=1)
+    x0, x1, y0, y1 = geom.orifice_bounds(geo)
+    in_hole = (centroids[:, 0] > x0) & (centroids[:, 0] < x1) & (centroids[:, 1] > y0) & (centroids[:, 1] < y1)
+    assert not in_hole.any()
+
+
+def test_orifice_at_a_wall_writes_no_degenerate_triangle():
+    geo = scene("silo_small", "geometry.orifice_center=[1.25e-3, 3e-3]").geometry
+    tri = geom.floor_triangles(geo)
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    assert len(tri) == 10 and area.min() > 0  # 2 × 3 cells, one of them the hole
+
+
+def test_orifice_smaller_than_a_grain_is_refused_before_running():
+    with pytest.raises(InputError, match=r"geometry.orifice_x = 0.0004 m: must be in \(0.0005, 0.006\]"):
+        scene("silo_small", "geometry.orifice_x=4e-4")
+
+
+def test_box_too_small_for_the_grains_is_refused():
+    with pytest.raises(InputError, match="geometry.n_grains: 9000 grains"):
+        LiggghtsEngine().check(scene("silo_small", "geometry.n_grains=9000"))
+
+
+def test_hertz_needs_a_modulus_liggghts_accepts():
+    bad = scene("collision_liggghts", 'material.contact_model="hertz"', "material.youngs_modulus=1e6")
+    with pytest.raises(InputError, match=r"material.youngs_modulus = 1e\+06 Pa"):
+        LiggghtsEngine().check(bad)

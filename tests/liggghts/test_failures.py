@@ -1,0 +1,88 @@
+"""Each failure class, provoked for real: the run fails with a clear error, status 'failed', and
+what was complete stays on disk."""
+
+from __future__ import annotations
+
+import json
+import signal
+import threading
+
+import pytest
+
+from orchestrator.engines.base import RunOptions
+from orchestrator.engines.liggghts.runner import run_liggghts
+from orchestrator.errors import InputError, SolverError
+from orchestrator.execute import execute
+from orchestrator.io.rundir import RunDirectory
+
+from .conftest import requires_liggghts, scene
+
+
+def _manifest(run_dir) -> dict:
+    return json.loads((run_dir / "manifest.json").read_text())
+
+
+@requires_liggghts
+def test_time_step_far_too_large(tmp_path):
+    """dt = 10 t_c: grains landing on the floor overlap by a diameter in one step and explode.
+
+    LIGGGHTS 3.8.0 drops grains leaving a fixed box without the 'Lost atoms' error here; the
+    first sign is dangerous neighbour-list builds (grains moving more than half the skin).
+    """
+    bad = scene("silo_small", "numerics.time_step=2e-3")
+    with pytest.raises(SolverError, match="dangerous neighbour-list builds|lost atoms|non-finite") as info:
+        execute(bad, tmp_path)
+    assert "Dangerous builds" in info.value.log_tail or "Lost atoms" in info.value.log_tail
+    run = RunDirectory(tmp_path, bad)
+    assert _manifest(run.path)["status"] == "failed"
+    assert (run.path / "logs" / "liggghts.screen").exists() and (run.path / "work" / "in.liggghts").exists()
+
+
+@requires_liggghts
+def test_collision_not_resolved_by_a_huge_time_step(tmp_path):
+    with pytest.raises(SolverError, match="collision not resolved"):
+        execute(scene("collision_liggghts", "numerics.time_step=3e-5"), tmp_path)
+
+
+@requires_liggghts
+def test_liggghts_error_is_reported_with_its_message(tmp_path):
+    """A command LIGGGHTS rejects: the ERROR line survives the MPI_Abort (line-buffered screen)."""
+    deck = tmp_path / "in.bad"
+    deck.write_text("units si\natom_style granular\nregion box block 0 1 0 1 0 1\ncreate_box 1 box\n"
+                    "fix m all property/global kn peratomtypepair 1 1\nfix w all wall/gran nonsense\n")
+    with pytest.raises(SolverError, match="LIGGGHTS error: ERROR") as info:
+        run_liggghts(deck, tmp_path, screen_path=tmp_path / "screen.txt")
+    assert "ERROR" in info.value.log_tail
+    assert "ERROR" in (tmp_path / "screen.txt").read_text()
+
+
+@requires_liggghts
+def test_killed_process(tmp_path):
+    engine_scene = scene("silo_small")
+    from orchestrator.engines.liggghts.engine import LiggghtsEngine
+
+    LiggghtsEngine().write_inputs(engine_scene, tmp_path)
+
+    def kill_soon(proc) -> None:
+        threading.Timer(2.0, proc.send_signal, args=(signal.SIGKILL,)).start()
+
+    with pytest.raises(SolverError, match="killed by signal 9"):
+        run_liggghts(tmp_path / "in.liggghts", tmp_path, total_time=0.27, on_start=kill_soon)
+
+
+@requires_liggghts
+def test_wall_clock_limit(tmp_path):
+    limited = scene("silo_small")
+    with pytest.raises(SolverError, match="wall-clock limit of 3 s"):
+        execute(limited, tmp_path, RunOptions(wall_time_limit=3.0))
+    run = RunDirectory(tmp_path, limited)
+    manifest = _manifest(run.path)
+    assert manifest["status"] == "failed" and "wall-clock" in manifest["error"]
+    assert manifest["wall_seconds"] < 20
+    assert "Step" in (run.path / "logs" / "liggghts.screen").read_text()  # the part that ran is kept
+
+
+def test_orifice_smaller_than_a_grain_never_starts(tmp_path):
+    with pytest.raises(InputError, match="geometry.orifice_y"):
+        execute(scene("silo_small", "geometry.orifice_y=3e-4"), tmp_path)
+    assert not any(tmp_path.iterdir())

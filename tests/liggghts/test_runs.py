@@ -1,0 +1,67 @@
+"""Real LIGGGHTS runs through the pipeline: a binary collision and the small silo end to end."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from orchestrator.execute import execute
+
+from .conftest import requires_liggghts, scene
+
+
+@requires_liggghts
+@pytest.mark.parametrize("target", ["grain", "wall"])
+def test_collision_gives_requested_restitution_and_contact_time(tmp_path, target):
+    result = execute(scene("collision_liggghts", f'geometry.target="{target}"'), tmp_path)
+    m = result.metrics
+    assert abs(m["restitution_measured"] / m["restitution_requested"] - 1) < 0.005
+    assert abs(m["contact_time_measured"] / m["contact_time_requested"] - 1) < 0.01
+    assert m["contact_time_requested"] == pytest.approx(1e-5)
+
+
+@requires_liggghts
+def test_collision_with_gravity_onto_a_wall(tmp_path):
+    """Gravity along the impact: the pre/post velocities are read at the contact instants."""
+    m = execute(scene("collision_liggghts", 'geometry.target="wall"', 'effects=["gravity"]'), tmp_path).metrics
+    assert abs(m["restitution_relative_error"]) < 0.005 and abs(m["contact_time_relative_error"]) < 0.01
+
+
+@requires_liggghts
+def test_small_silo_end_to_end(silo_small_run):
+    result, seconds = silo_small_run
+    m = result.metrics
+    assert seconds < 180
+    assert result.status == "ok"
+    assert m["flow_rate_grains_per_s"] > 0 and np.isfinite(m["flow_rate_ci95"]) and m["flow_rate_ci95"] > 0
+    assert m["flow_rate_ci95"] < 0.3 * m["flow_rate_grains_per_s"]
+    assert 0.3 < m["orifice_packing_fraction"] < 0.65
+    assert (m["n_grains_max"] - m["n_grains_min"]) <= 0.01 * m["n_grains_max"]
+    assert abs(m["n_grains_max"] / 1500 - 1) < 0.01
+    start, end = m["steady_window_s"]
+    assert 0 <= start < end and end - start > 0.1
+    assert json.loads((result.run_dir / "metrics.json").read_text())["flow_rate_grains_per_s"] == m["flow_rate_grains_per_s"]
+
+
+@requires_liggghts
+def test_small_silo_velocity_profiles_peak_above_the_orifice(silo_small_run):
+    result, _ = silo_small_run
+    m = result.metrics
+    d = 5e-4
+    # fastest downward flow within a grain of the orifice axis, at every height
+    assert all(abs(off) <= d for off in m["profile_peak_offset_m"])
+    # and it slows down with height (the kinematic model's spreading)
+    vz = np.array(m["profile_peak_vz_m_per_s"])
+    assert vz[0] < vz[-1] < 0
+    assert all(b is None or b > 0 for b in m["kinematic_b_m"])
+
+
+@requires_liggghts
+def test_small_silo_archives_deck_meshes_logs_tables_figures(silo_small_run):
+    run_dir = silo_small_run[0].run_dir
+    for name in ("work/in.liggghts", "work/floor.stl", "work/count.stl", "logs/liggghts.screen",
+                 "logs/log.liggghts", "tables/flow.csv", "tables/velocity_profiles.csv",
+                 "figures/discharge.png", "figures/velocity_profiles.png", "figures/kinematic_b.png"):
+        assert (run_dir / name).stat().st_size > 0, name

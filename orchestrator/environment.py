@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import importlib
+import importlib.metadata
 import platform
 import re
 import shutil
@@ -43,16 +44,24 @@ class Environment:
     def ok(self) -> bool:
         return all(c.found for c in self.components)
 
-    def versions(self) -> dict[str, Optional[str]]:
-        return {c.name: c.version for c in self.components}
-
     def to_dict(self) -> dict:
         data = asdict(self)
         data["ok"] = self.ok
         return data
 
 
+#: importable module → distribution name in the package metadata
+DISTRIBUTIONS = {
+    "dolfinx": "fenics-dolfinx",
+    "petsc4py": "petsc4py",
+    "numba": "numba",
+    "numpy": "numpy",
+    "scipy": "scipy",
+}
+
+
 def _module(name: str, dist: str) -> Component:
+    """Import ``name`` for real (what `grainflow check` must prove), reporting its version."""
     try:
         module = importlib.import_module(name)
     except Exception as exc:  # an import can fail with anything (ABI errors included)
@@ -85,6 +94,30 @@ def mpi_component() -> Component:
     out = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=30).stdout
     match = re.search(r"\(Open MPI\)\s+([\d.]+)", out) or re.search(r"([\d]+\.[\d.]+)", out)
     return Component("mpi", True, match.group(1) if match else None, path)
+
+
+def installed_versions() -> dict[str, Optional[str]]:
+    """Versions from package metadata, without importing anything (cheap enough for every run's
+    manifest: importing dolfinx, petsc4py and numba costs about 2 s)."""
+    versions: dict[str, Optional[str]] = {}
+    for module, dist in DISTRIBUTIONS.items():
+        try:
+            versions[module] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            versions[module] = None
+    return versions
+
+
+@functools.lru_cache(maxsize=1)
+def manifest_versions() -> dict[str, Optional[str]]:
+    """What a run's manifest records: grainflow, Python, LIGGGHTS, MPI and the Python libraries."""
+    return {
+        "grainflow": orchestrator.__version__,
+        "python": platform.python_version(),
+        "liggghts": liggghts_component().version,
+        "mpi": mpi_component().version,
+        **installed_versions(),
+    }
 
 
 @functools.lru_cache(maxsize=1)

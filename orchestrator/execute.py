@@ -7,6 +7,7 @@ and whatever the engine completed left on disk.
 
 from __future__ import annotations
 
+import platform
 import resource
 import time
 import traceback
@@ -14,9 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
-import orchestrator
 from orchestrator.engines import RunOptions, get_engine
-from orchestrator.environment import detect
+from orchestrator.environment import manifest_versions
 from orchestrator.errors import GrainflowError, SolverError
 from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, STATUS_RUNNING, RunDirectory, utc_now
 from orchestrator.scene import Scene
@@ -43,11 +43,6 @@ def _cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def _versions() -> dict[str, Optional[str]]:
-    env = detect()
-    return {"grainflow": orchestrator.__version__, "python": env.python, **env.versions()}
-
-
 def execute(
     scene: Scene,
     results_root: str | Path = DEFAULT_RESULTS_ROOT,
@@ -67,14 +62,13 @@ def execute(
     run.path.mkdir(parents=True, exist_ok=True)
     run.metrics_path.unlink(missing_ok=True)  # metrics of an older attempt must not look current
     run.write_scene()
-    env = detect()
     manifest: dict[str, Any] = {
         "scene_hash": run.hash,
         "scene_name": scene.name,
         "engine": scene.engine,
-        "versions": _versions(),
-        "host": env.host,
-        "platform": env.platform,
+        "versions": manifest_versions(),
+        "host": platform.node(),
+        "platform": platform.platform(),
         "np": options.np,
         "start_time": utc_now(),
         "status": STATUS_RUNNING,

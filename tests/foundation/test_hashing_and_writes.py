@@ -88,3 +88,11 @@ def test_run_directory_layout(tmp_path, silo):
     assert scene_from_dict(tomllib.loads((run.path / "scene.toml").read_text())) == scene
     assert pd.read_csv(run.tables / "flow.csv")["n"].tolist() == [0, 12]
     assert not run.is_complete()
+
+
+def test_atomic_files_get_ordinary_permissions(tmp_path):
+    """mkstemp creates 0600 files; results must be readable like any file the user writes."""
+    target = atomic_write_text(tmp_path / "scene.toml", "x = 1\n")
+    probe = tmp_path / "probe"
+    probe.write_text("")
+    assert target.stat().st_mode & 0o777 == probe.stat().st_mode & 0o777

@@ -12,6 +12,12 @@ from typing import Any
 
 from orchestrator.scene.effects import Effect
 from orchestrator.scene.model import ChannelGeometry, CollisionGeometry, Scene, SiloGeometry
+from orchestrator.theory.contact import (
+    collision_time_from_stiffness,
+    hertz_collision_time,
+    normal_stiffness_damping,
+    particle_mass,
+)
 from orchestrator.theory.couette import couette_groups
 from orchestrator.theory.poiseuille import poiseuille_groups
 from orchestrator.theory.rheology import MuIRheology
@@ -43,10 +49,6 @@ def channel_groups(scene: Scene) -> dict[str, float]:
 
 
 # --------------------------------------------------------------------------- DEM contacts
-#: Hertz contact time t_c = HERTZ_TIME_FACTOR (m_ij² / (R_ij E*² v))^(1/5) (Johnson 1985, §11.4).
-HERTZ_TIME_FACTOR = 2.868
-
-
 @dataclass(frozen=True)
 class PairContact:
     """One pair type's contact (grain–grain or grain–wall), SI units.
@@ -85,31 +87,6 @@ class DemContact:
         return {**asdict(self), "dt_over_tc": self.time_step / self.min_contact_time}
 
 
-def grain_mass(diameter: float, density: float) -> float:
-    """m = ρ π d³/6 [kg]."""
-    return density * math.pi * diameter**3 / 6.0
-
-
-def hooke_from_contact_time(reduced_mass: float, restitution: float, contact_time: float) -> tuple[float, float]:
-    """(k_n [N/m], γ_n [1/s per unit m_ij]) giving t_c and e_n: k_n = m_ij (π² + ln² e)/t_c²,
-    γ_n = -2 ln(e)/t_c (inverse of eqs. 2.7-2.8)."""
-    log_e = math.log(restitution)
-    return reduced_mass * (math.pi**2 + log_e**2) / contact_time**2, -2.0 * log_e / contact_time
-
-
-def hooke_contact_time(reduced_mass: float, restitution: float, stiffness: float) -> float:
-    """t_c [s] of a Hooke contact of stiffness k_n whose damping is set to give e_n."""
-    return math.sqrt(reduced_mass * (math.pi**2 + math.log(restitution) ** 2) / stiffness)
-
-
-def hertz_contact_time(reduced_mass: float, reduced_radius: float, youngs_modulus: float,
-                       poisson_ratio: float, velocity: float) -> float:
-    """Hertz t_c [s] of two bodies of the same material (E, ν) at impact speed ``velocity``:
-    E* = E / (2 (1 - ν²)); a wall made of the grains' material gives the same E*."""
-    e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
-    return HERTZ_TIME_FACTOR * (reduced_mass**2 / (reduced_radius * e_star**2 * velocity)) ** 0.2
-
-
 def characteristic_velocity(scene: Scene) -> float:
     """Fastest impact expected [m/s]: the collision's impact speed, or free fall over the silo
     height sqrt(2 g L_z) (it sets the Hertz t_c, which shrinks as v^(-1/5))."""
@@ -125,15 +102,11 @@ def _pair(scene: Scene, reduced_mass: float, reduced_radius: float, velocity: fl
     mat = scene.material
     e = mat.restitution
     if mat.contact_model == "hertz":
-        t_c = hertz_contact_time(reduced_mass, reduced_radius, mat.youngs_modulus, mat.poisson_ratio, velocity)
+        t_c = hertz_collision_time(reduced_mass, reduced_radius, mat.youngs_modulus, mat.poisson_ratio, velocity)
         return PairContact(reduced_mass, t_c, e)
-    if mat.contact_time is not None:
-        t_c = mat.contact_time
-        kn, gamma_n = hooke_from_contact_time(reduced_mass, e, t_c)
-    else:
-        kn = mat.stiffness
-        t_c = hooke_contact_time(reduced_mass, e, kn)
-        gamma_n = -2.0 * math.log(e) / t_c
+    t_c = mat.contact_time or collision_time_from_stiffness(reduced_mass, e, mat.stiffness)
+    kn, gamma_abs = normal_stiffness_damping(reduced_mass, e, t_c)
+    gamma_n = gamma_abs / reduced_mass  # LIGGGHTS hooke/stiffness takes γ per unit m_ij
     return PairContact(reduced_mass, t_c, e, kn, mat.stiffness_ratio * kn, gamma_n,
                        mat.tangential_damping * gamma_n)
 
@@ -147,7 +120,7 @@ def dem_contact(scene: Scene) -> DemContact:
     time_step_fraction × the shorter t_c.
     """
     mat = scene.material
-    m = grain_mass(mat.diameter, mat.density)
+    m = particle_mass(mat.diameter, mat.density)
     radius = mat.diameter / 2.0
     velocity = characteristic_velocity(scene)
     gg = _pair(scene, m / 2.0, radius / 2.0, velocity)

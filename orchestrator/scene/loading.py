@@ -22,16 +22,20 @@ from orchestrator.scene.model import Scene, geometry_models, section_models
 HASH_LENGTH = 12
 
 
-def load_scene(path: str | Path, overrides: Iterable[str] = ()) -> Scene:
-    """Read and validate the scene at ``path``, applying ``key.path=value`` overrides."""
+def read_toml(path: str | Path, what: str = "scene") -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file is an InputError naming it."""
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise InputError(f"scene file {path}: not found") from None
+        raise InputError(f"{what} file {path}: not found") from None
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
-    return scene_from_dict(apply_overrides(raw, overrides), source=str(path))
+        raise InputError(f"{what} file {path}: not valid TOML ({exc})") from None
+
+
+def load_scene(path: str | Path, overrides: Iterable[str] = ()) -> Scene:
+    """Read and validate the scene at ``path``, applying ``key.path=value`` overrides."""
+    return scene_from_dict(apply_overrides(read_toml(path), overrides), source=str(path))
 
 
 def scene_from_dict(raw: Mapping[str, Any], source: str = "<scene>") -> Scene:

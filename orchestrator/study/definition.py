@@ -23,7 +23,6 @@ Example (``workflows/studies/orifice_sweep.toml``)::
 from __future__ import annotations
 
 import itertools
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional
 
@@ -31,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from orchestrator.errors import InputError
 from orchestrator.scene import Scene, apply_overrides, scene_from_dict
-from orchestrator.scene.loading import set_dotted
+from orchestrator.scene.loading import read_toml, set_dotted
 
 
 class _Strict(BaseModel):
@@ -98,12 +97,7 @@ class Study(_Strict):
 def load_study(path: str | Path) -> tuple[Study, list[Scene]]:
     """Read a study and validate every scene it implies, before anything runs."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"study file {path}: not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"study file {path}: not valid TOML ({exc})") from None
+    raw = read_toml(path, "study")
     try:
         study = Study.model_validate(raw)
     except ValidationError as exc:
@@ -112,12 +106,7 @@ def load_study(path: str | Path) -> tuple[Study, list[Scene]]:
             for e in exc.errors()
         ]
         raise InputError(f"invalid study {path}:\n  " + "\n  ".join(lines)) from None
-    scene_path = (path.parent / study.scene).resolve()
-    try:
-        base = tomllib.loads(scene_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"study {path}: scene = '{study.scene}' not found ({scene_path})") from None
-    base = apply_overrides(base, study.set)
+    base = apply_overrides(read_toml((path.parent / study.scene).resolve()), study.set)
     scenes = []
     for index, point in enumerate(study.points()):
         raw = apply_overrides(base, [])

@@ -72,6 +72,29 @@ def restitution_collision_time(kn: float, gamma_n: float, m_eff: float) -> tuple
     return math.exp(-gamma_n * t_c / (2.0 * m_eff)), t_c
 
 
+def collision_time_from_stiffness(m_eff: float, e_n: float, kn: float) -> float:
+    """t_c [s] of a contact of stiffness k_n [N/m] on mass m_ij [kg] damped to give e_n:
+    t_c = sqrt(m_ij (π² + ln² e_n) / k_n) (2.7 with γ from 2.8)."""
+    require(m_eff > 0, "m_eff", m_eff, "(0, inf)")
+    require(0 < e_n <= 1, "e_n", e_n, "(0, 1]")
+    require(kn > 0, "kn", kn, "(0, inf)")
+    return math.sqrt(m_eff * (math.pi**2 + math.log(e_n) ** 2) / kn)
+
+
+#: Hertz contact time t_c = HERTZ_TIME_FACTOR (m_ij² / (R_ij E*² v))^(1/5) (Johnson 1985, §11.4).
+HERTZ_TIME_FACTOR = 2.868
+
+
+def hertz_collision_time(m_eff: float, r_eff: float, youngs_modulus: float, poisson_ratio: float,
+                         velocity: float) -> float:
+    """Hertz t_c [s] of two bodies of one material (E [Pa], ν) at impact speed ``velocity`` [m/s],
+    reduced mass m_ij [kg] and radius R_ij [m]; E* = E / (2 (1 - ν²)) (a wall of the grains'
+    material gives the same E*). t_c shrinks as v^(-1/5)."""
+    require(velocity > 0, "velocity", velocity, "(0, inf)")
+    e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
+    return HERTZ_TIME_FACTOR * (m_eff**2 / (r_eff * e_star**2 * velocity)) ** 0.2
+
+
 def kt_kn_max(e_n: float, e_t: float = 1.0) -> float:
     """Upper bound (2.12) of k_t/k_n for t_c,t >= t_c,n: (2/7)(π² + ln² e_t)/(π² + ln² e_n).
 

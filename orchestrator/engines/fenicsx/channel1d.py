@@ -18,6 +18,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from orchestrator.engines.fenicsx import compat, forms
+from orchestrator.engines.fenicsx.fields import FieldWriter, gather_values
 from orchestrator.engines.fenicsx.solver import ContinuationResult, NonlinearProblem, continuation
 
 #: points of the sampled profile (profile.csv, errors, yield detection)
@@ -141,12 +142,7 @@ def _gather_samples(function: Any, y: np.ndarray, comm: MPI.Comm) -> np.ndarray:
     """Values of a scalar ``function`` at y (every rank gets all of them)."""
     points = np.zeros((y.size, 3))
     points[:, 0] = y
-    found, values = compat.evaluate(function, points)
-    out = np.full(y.size, np.nan)
-    for idx, vals in comm.allgather((found, values.reshape(-1))):
-        fresh = np.isnan(out[idx])
-        out[idx[fresh]] = vals[fresh]
-    return out
+    return gather_values(function, points, comm)[:, 0]
 
 
 def solve(setup: Channel1D, comm: MPI.Comm = MPI.COMM_WORLD,
@@ -188,15 +184,8 @@ def solve(setup: Channel1D, comm: MPI.Comm = MPI.COMM_WORLD,
 
 def write_fields(path: str, mesh: Any, fields: dict[str, Any]) -> None:
     """Interpolate each scalar/vector UFL expression into P1 and write all to one XDMF file."""
-    with compat.xdmf_file(mesh.comm, path) as xdmf:
-        xdmf.write_mesh(mesh)
-        for name, expr in fields.items():
-            shape = tuple(ufl.shape(expr))
-            space = compat.function_space(mesh, ("Lagrange", 1, shape))
-            out = dolfinx.fem.Function(space)
-            out.name = name
-            out.interpolate(compat.expression(expr, space))
-            xdmf.write_function(out)
+    with FieldWriter(path, mesh, fields) as writer:
+        writer.write()
 
 
 # ----------------------------------------------------------------------------- diagnostics

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 from mpi4py import MPI
 
-from orchestrator.engines.fenicsx import channel1d, setup
+from orchestrator.engines.fenicsx import channel1d, channel2d, setup
 from orchestrator.figures import profile_figure
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.errors import SolverError
@@ -27,10 +27,19 @@ from orchestrator.theory.poiseuille import solve_poiseuille
 def run_scene(scene: Scene, run: RunDirectory, comm: MPI.Comm = MPI.COMM_WORLD) -> dict[str, Any]:
     """Solve ``scene`` and write its outputs into ``run``; return the metrics."""
     if scene.geometry.flow == "inlet":
-        from orchestrator.engines.fenicsx import channel2d
-
-        return channel2d.run_scene(scene, run, comm)
+        return _run_inlet(scene, run, comm)
     return _run_1d(scene, run, comm)
+
+
+def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[str]:
+    """work/fields.xdmf if the scene asks for fields (folder created by rank 0 before the
+    collective write), else None."""
+    if not scene.wants(Output.FIELDS):
+        return None
+    if comm.rank == 0:
+        run.work  # noqa: B018  (the property creates the folder)
+    comm.barrier()
+    return str(run.work / "fields.xdmf")
 
 
 def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
@@ -54,12 +63,8 @@ def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
 
 def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     problem = setup.channel_1d(scene)
-    fields: Optional[str] = str(run.work / "fields.xdmf") if scene.wants(Output.FIELDS) else None
-    if fields is not None and comm.rank == 0:
-        run.work  # create the folder before the collective write
-    comm.barrier()
     t0 = time.perf_counter()
-    result = channel1d.solve(problem, comm, fields_path=fields)
+    result = channel1d.solve(problem, comm, fields_path=_fields_path(scene, run, comm))
     wall = time.perf_counter() - t0
     if not (np.all(np.isfinite(result.u)) and np.all(np.isfinite(result.shear_rate))):
         raise SolverError("the converged solution has non-finite values; nothing written")
@@ -130,4 +135,48 @@ def _poiseuille_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1
             metrics[f"l2_error_{variant}"] = channel1d.relative_l2(result.y, result.u, reference)
             metrics[f"u_max_rel_diff_{variant}"] = (u_max - exact.u_max) / exact.u_max
     metrics["l2_error"] = metrics.get("l2_error_consistent")
+    return metrics
+
+
+def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
+    """The 2-D inlet channel: time loop, outlet profile (profile.csv, figure), balances."""
+    problem = setup.channel_2d(scene)
+    t0 = time.perf_counter()
+    result = channel2d.solve(problem, comm, fields_path=_fields_path(scene, run, comm))
+    wall = time.perf_counter() - t0
+    if not (np.all(np.isfinite(result.u_outlet)) and np.all(np.isfinite(result.u_probe))):
+        raise SolverError("the outlet profile has non-finite values; nothing written")
+    num = scene.numerics
+    metrics: dict[str, Any] = {
+        **channel_groups(scene), "flow": "inlet", "engine": "fenicsx",
+        "rheology": scene.rheology.model, "stress_divergence": num.stress_divergence,
+        "inertia": problem.density > 0.0, "inertia_number": problem.density,
+        "cells_x": problem.cells_x, "cells_y": problem.cells_y, "element_degree": problem.degree,
+        "dofs": result.dofs, "time_steps": result.steps, "time_step": problem.dt * problem.time_scale,
+        "time_step_dimensionless": problem.dt, "final_time": result.steps * problem.dt * problem.time_scale,
+        "flux_in": result.flux_in, "flux_out": result.flux_out,
+        "mass_balance_error": abs(result.flux_out - result.flux_in) / result.flux_in,
+        "outlet_peak_to_mean": channel2d.peak_to_mean(result.y, result.u_outlet),
+        "outlet_plug_fraction": channel2d.plug_fraction(result.y, result.u_outlet),
+        "min_pressure": result.min_pressure, "pressure_floor": problem.pressure_floor,
+        "pressure_floor_area_fraction": result.floor_fraction,
+        **solver_metrics(result.history, wall, comm),
+    }
+    poiseuille = channel2d.parabola(result.y)
+    curves = {f"outlet x = {problem.length:g}H": (result.y, result.u_outlet),
+              f"x = {result.probe_x:g}H": (result.y, result.u_probe),
+              "inflow (Poiseuille)": (result.y, poiseuille)}
+    if problem.mu is None:
+        metrics.update(reynolds=problem.reynolds,
+                       outlet_l2_error=channel1d.relative_l2(result.y, result.u_outlet, poiseuille),
+                       probe_l2_error=channel1d.relative_l2(result.y, result.u_probe, poiseuille),
+                       probe_x=result.probe_x)
+    else:
+        metrics.update(regularisation=problem.regularisation, delta=problem.target,
+                       inertial_number_coefficient=problem.mu.c)
+    if comm.rank == 0 and scene.wants(Output.PROFILE):
+        run.write_table("profile", pd.DataFrame({"y": result.y, "u": result.u_outlet}), folder=None)
+        run.save_figure("profile", profile_figure(
+            f"{scene.name}: t = {metrics['final_time']:.3g} s", curves,
+            xlabel=r"$u/U_{max}$", ylabel=r"$y/H$"))
     return metrics

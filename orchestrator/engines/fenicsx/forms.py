@@ -126,33 +126,39 @@ def picard_primal_1d(u: Any, du: Any, v: Any, *, mu: MuI, pressure: Any, kind: s
 
 
 # ----------------------------------------------------------------------------- 2-D, Taylor–Hood
-def viscosity(u: Any, p: Any, *, mu: MuI | None, newtonian: float | None, pressure_floor: float,
-              kind: str, eps_reg: Any) -> Any:
-    """η* = µ(I) P*/|γ̇*|_r with P* = max(p*, floor) (free surfaces, P → 0), or a constant."""
-    if newtonian is not None:
-        return newtonian
-    assert mu is not None
-    pressure = ufl.max_value(p, pressure_floor)
+def confining_pressure(p: Any, pressure_floor: float) -> Any:
+    """P* = max(p* + 1, floor): the solved pressure plus P0 (§4.4), floored where it tends to 0
+    (near a free surface), so that I = c|γ̇*|/sqrt(P*) stays finite."""
+    return ufl.max_value(p + 1.0, pressure_floor)
+
+
+def viscosity(u: Any, pressure: Any, *, mu: MuI, kind: str, eps_reg: Any) -> Any:
+    """η* = µ(I) P*/|γ̇*|_r (§4.2) at the (already floored) confining pressure P*."""
     rate = regularised_rate(rate_squared(u), kind, eps_reg, mu, pressure)
     return mu.mu(rate, pressure) * pressure / rate
 
 
-def stokes_like_2d(u: Any, p: Any, v: Any, q: Any, *, eta: Any, thesis: bool, outflow_pressure: Any,
-                   n: Any, ds_out: Any, dx: Any) -> Any:
-    """Steady incompressible µ(I) flow, -∇·(-pI + τ) = 0, ∇·u = 0, weak form.
+def stokes_like_2d(u: Any, p: Any, v: Any, q: Any, *, eta: Any, thesis: bool, n: Any,
+                   ds_out: Any, dx: Any) -> Any:
+    """Incompressible flow without inertia, -∇·(-pI + τ) = 0, ∇·u = 0, with τ = 2ηD(u).
 
-    full   : ∫ 2η D(u):D(v) - p ∇·v - q ∇·u dx + ∫_out P_out n·v ds    ((-pI + 2ηD) n = -P_out n)
-    thesis : ∫ η ∇u:∇v + (∇u ∇η)·v - p ∇·v - q ∇·u dx + ∫_out P_out n·v ds
-             (η ∇²u of eq. 4.8, integrated by parts; natural condition -p n + η ∂u/∂n = -P_out n,
-             the thesis's outflow condition)
+    full   : ∫ 2η D(u):D(v) - p ∇·v - q ∇·u dx - ∫_out η (∇u)ᵀn·v ds
+    thesis : ∫ η ∇u:∇v + (∇u ∇η)·v - p ∇·v - q ∇·u dx        (η ∇²u of eq. 4.8 by parts)
+
+    Both have the thesis's outflow condition -p n + η ∂u/∂n = 0 as natural condition (§4.4).
+    Without the boundary term the full form's would be σn = 0, which differs by η(∇u)ᵀn =
+    η(∂_x u_x, ∂_y u_x): for a developed profile u = u(y) e_x that forces u'(y) = 0 on the
+    outlet, a spurious plug. With it a Poiseuille profile leaves undisturbed (docs/fenicsx.md).
     """
     if thesis:
         viscous = eta * ufl.inner(ufl.grad(u), ufl.grad(v)) + ufl.inner(ufl.grad(u) * ufl.grad(eta), v)
+        outflow = 0
     else:
         viscous = 2.0 * eta * ufl.inner(ufl.sym(ufl.grad(u)), ufl.sym(ufl.grad(v)))
-    return (viscous - p * ufl.div(v) - q * ufl.div(u)) * dx + outflow_pressure * ufl.inner(n, v) * ds_out
+        outflow = -eta * ufl.inner(ufl.grad(u).T * n, v) * ds_out
+    return (viscous - p * ufl.div(v) - q * ufl.div(u)) * dx + outflow
 
 
-def inertia_2d(u: Any, u_old: Any, v: Any, *, density: float, dt: Any, dx: Any) -> Any:
-    """φα²(∂u/∂t + u·∇u)·v, backward Euler in time (density = ρU²/P0, dimensionless)."""
+def inertia_2d(u: Any, u_old: Any, v: Any, *, density: Any, dt: Any, dx: Any) -> Any:
+    """ρ*(∂u/∂t + u·∇u)·v with backward Euler in time; ρ* = φρs U²/P0 (dimensionless, time in H/U)."""
     return density * ufl.inner((u - u_old) / dt + ufl.grad(u) * u, v) * dx

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 from orchestrator.engines.fenicsx.channel1d import Channel1D
+from orchestrator.engines.fenicsx.channel2d import Channel2D
 from orchestrator.engines.fenicsx.forms import MuI
 from orchestrator.errors import InputError
 from orchestrator.scene import Effect, Scene
@@ -88,6 +89,44 @@ def channel_1d(scene: Scene) -> Channel1D:
         max_iterations=num.newton_max_iterations, pressure_floor=num.pressure_floor)
 
 
-def channel_2d(scene: Scene) -> None:
-    """The inlet channel is not available yet in this engine."""
-    raise InputError("geometry.flow = 'inlet': the 2-D inlet channel of the fenicsx engine is not ready yet")
+def channel_2d(scene: Scene) -> Channel2D:
+    """The thesis's inlet channel (§4.4): L_x × H, parabolic inflow of maximum U_max, in time.
+
+    Scales: lengths H, velocities U_max, time H/U_max, stresses and pressure P0. Then
+    ρ* = φρs U²/P0 (only with 'inertia'), η* = µ U/(H P0) (Newtonian, so Re = ρ*/η*) and
+    I = c|γ̇*|/sqrt(P*) with c = U d/(H sqrt(P0/ρs)) (4.2).
+    """
+    geo, num, rheo, mat = scene.geometry, scene.numerics, scene.rheology, scene.material
+    if scene.has(Effect.GRAVITY):
+        raise InputError("effects: 'gravity' is not part of the inlet channel (thesis §4.4: g = 0)")
+    if not geo.inflow_velocity:
+        raise InputError("geometry.inflow_velocity = 0: nothing drives the inlet channel; give U_max > 0 m/s")
+    if num.time_step is None:
+        raise InputError("numerics.time_step: required by the transient inlet channel (s, backward Euler)")
+    if num.time_step > num.duration:
+        raise InputError(f"numerics.time_step = {num.time_step:g} s: must not exceed "
+                         f"numerics.duration = {num.duration:g} s")
+    if num.element_degree < 2:
+        raise InputError("numerics.element_degree = 1: Taylor–Hood needs velocity degree >= 2 (P1-P0 "
+                         "and P1-P1 are not inf-sup stable)")
+    height, u_max = geo.height, geo.inflow_velocity
+    length = (geo.length if geo.length is not None else 3.0 * height) / height
+    time_scale = height / u_max
+    steps = max(1, round(num.duration / num.time_step))
+    interval = num.output_interval if num.output_interval is not None else num.duration / 4.0
+    rho = rheo.packing_fraction * mat.density
+    density = rho * u_max**2 / geo.pressure if scene.has(Effect.INERTIA) else 0.0
+    newtonian = rheo.model == "newtonian"
+    kind, target, start = ("sqrt", 0.0, 0.0) if newtonian else regularisation_target(scene)
+    return Channel2D(
+        length=length, cells_x=num.cells_x or max(1, round(num.cells * length)), cells_y=num.cells,
+        degree=num.element_degree, thesis=num.stress_divergence == "thesis",
+        viscosity=rheo.viscosity * u_max / (height * geo.pressure) if newtonian else None,
+        mu=None if newtonian else MuI(rheo.mu_s, rheo.mu_2, rheo.I0,
+                                      u_max * mat.diameter / (height * math.sqrt(geo.pressure / mat.density))),
+        density=density, dt=num.duration / steps / time_scale, steps=steps,
+        output_every=max(1, round(interval / (num.duration / steps))),
+        regularisation=kind, target=target, start=start,
+        factor=num.regularisation.continuation_factor, rtol=num.newton_rtol,
+        max_iterations=num.newton_max_iterations, pressure_floor=num.pressure_floor,
+        time_scale=time_scale, reynolds=rho * u_max * height / rheo.viscosity if newtonian else None)

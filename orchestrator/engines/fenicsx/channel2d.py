@@ -1,0 +1,242 @@
+"""The thesis's 2-D inlet channel (§4.4, Figs 4.5–4.6) on Taylor–Hood P_k–P_{k-1}, in time.
+
+Dimensionless (see :func:`orchestrator.engines.fenicsx.setup.channel_2d`): x*, y* = x/H, y/H on
+[0, L*] × [0, 1], u* = u/U_max, t* = t U_max/H, p* = p/P0. Boundaries:
+
+* inlet x* = 0: u* = (4 y*(1 - y*), 0), the parabola of maximum 1;
+* walls y* = 0, 1: no slip;
+* outlet x* = L*: -p n + η ∂u/∂n = 0 (the thesis's traction-free condition, natural in both
+  stress forms of :func:`forms.stokes_like_2d`).
+
+The flow starts from rest, the inflow switched on at t = 0. Each time step is one backward-Euler
+step ρ*(u - u_old)/dt + ρ* u·∇u = ∇·(-pI + τ) (inertia only if ρ* > 0), solved by Newton.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import dolfinx
+import numpy as np
+import ufl
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from orchestrator.engines.fenicsx import compat, forms
+from orchestrator.engines.fenicsx.fields import FieldWriter, gather_values
+from orchestrator.engines.fenicsx.solver import ContinuationResult, NonlinearProblem, continuation
+from orchestrator.errors import SolverError
+
+#: sample points across the channel (profile.csv, errors, flatness)
+PROFILE_POINTS = 201
+#: facet tags of the inlet and outlet (ds measures)
+INLET, OUTLET = 1, 2
+#: x*/H of the interior probe of the Newtonian check (the thesis's outlet region)
+PROBE_X = 2.5
+
+
+@dataclass(frozen=True)
+class Channel2D:
+    """Everything the inlet-channel solve needs, dimensionless (module docstring)."""
+
+    length: float                # L*/H
+    cells_x: int
+    cells_y: int
+    degree: int                  # velocity degree k (pressure k - 1)
+    thesis: bool                 # drop ∇η (eq. 4.8)
+    viscosity: Optional[float]   # Newtonian η* = µU/(HP0), None for µ(I)
+    mu: Optional[forms.MuI]      # µ(I) law and c = U d/(H sqrt(P0/ρs)), None for Newtonian
+    density: float               # ρ* = φρs U²/P0; 0 without 'inertia'
+    dt: float                    # time step in units of H/U
+    steps: int
+    output_every: int            # fields every this many steps (and at the last)
+    regularisation: str
+    target: float                # δ (or γ_min, 1/η_max) of the time steps
+    start: float                 # first continuation level of the first step
+    factor: float
+    rtol: float
+    max_iterations: int
+    pressure_floor: float        # P* ≥ floor (fraction of P0)
+    time_scale: float            # H/U [s]
+    reynolds: Optional[float]    # ρ U H/µ (Newtonian)
+
+
+@dataclass
+class Channel2DResult:
+    """Profiles (x-velocity across the channel), balances and solver history (same on all ranks)."""
+
+    y: np.ndarray                # y/H
+    u_outlet: np.ndarray         # u_x/U_max at x = L
+    u_probe: np.ndarray          # u_x/U_max at x = min(2.5 H, L)
+    probe_x: float
+    flux_in: float               # ∫ u·(-n) ds over the inlet (2/3 for the parabola)
+    flux_out: float
+    history: ContinuationResult  # every solve of every time step
+    steps: int
+    dofs: int
+    min_pressure: float          # min of p* + 1 over the pressure dofs (before the floor)
+    floor_fraction: float        # area fraction where p* + 1 < floor
+
+
+@dataclass
+class _Fields:
+    """The discrete problem and the pieces the time loop and the outputs need."""
+
+    problem: NonlinearProblem
+    w_old: Any
+    eps_reg: Any
+    outputs: dict[str, Any]      # UFL expressions written as fields
+    flux: tuple[Any, Any]        # (inlet, outlet) flux forms
+    floor_area: Any              # form: area where the floor is active
+
+
+def parabola(y: np.ndarray) -> np.ndarray:
+    """4 y*(1 - y*): the inflow profile of maximum 1 (§4.4), and the developed Newtonian one."""
+    return 4.0 * y * (1.0 - y)
+
+
+def inflow_profile(x: np.ndarray) -> np.ndarray:
+    """u* = (4 y*(1 - y*), 0) at interpolation points x (3×N)."""
+    return np.vstack((parabola(x[1]), np.zeros_like(x[1])))
+
+
+def _facet_tags(mesh: Any, length: float) -> Any:
+    fdim = mesh.topology.dim - 1
+    inlet = dolfinx.mesh.locate_entities_boundary(mesh, fdim, lambda x: np.isclose(x[0], 0.0))
+    outlet = dolfinx.mesh.locate_entities_boundary(mesh, fdim, lambda x: np.isclose(x[0], length))
+    facets = np.concatenate((inlet, outlet))
+    values = np.concatenate((np.full(inlet.size, INLET), np.full(outlet.size, OUTLET))).astype(np.int32)
+    order = np.argsort(facets)
+    return dolfinx.mesh.meshtags(mesh, fdim, facets[order].astype(np.int32), values[order])
+
+
+def _velocity_bcs(W: Any, tags: Any) -> list[Any]:
+    """Parabolic inflow on x = 0, no slip on y = 0 and y = 1 (the corners are 0 in both)."""
+    mesh = W.mesh
+    fdim = mesh.topology.dim - 1
+    V, _ = W.sub(0).collapse()
+    inflow = dolfinx.fem.Function(V)
+    inflow.interpolate(inflow_profile)
+    wall = dolfinx.fem.Function(V)  # zero
+    walls = dolfinx.mesh.locate_entities_boundary(
+        mesh, fdim, lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], 1.0))
+    return [dolfinx.fem.dirichletbc(g, dolfinx.fem.locate_dofs_topological((W.sub(0), V), fdim, facets), W.sub(0))
+            for g, facets in ((inflow, tags.find(INLET)), (wall, walls))]
+
+
+def _build(setup: Channel2D, comm: MPI.Comm) -> _Fields:
+    mesh = compat.create_rectangle(comm, ((0.0, 0.0), (setup.length, 1.0)), (setup.cells_x, setup.cells_y))
+    W = compat.mixed_space(mesh, [("Lagrange", setup.degree, (2,)), ("Lagrange", setup.degree - 1, ())])
+    w, w_old = dolfinx.fem.Function(W), dolfinx.fem.Function(W)  # at rest
+    u, p = ufl.split(w)
+    u_old, _ = ufl.split(w_old)
+    v, q = ufl.TestFunctions(W)
+    tags = _facet_tags(mesh, setup.length)
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=tags)
+    # fixed quadrature: the nested sqrt/ratios of µ(I) would otherwise get an absurd degree
+    dx = ufl.dx(domain=mesh, metadata={"quadrature_degree": 2 * setup.degree + 2})
+    n = ufl.FacetNormal(mesh)
+    eps_reg = dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.start))
+    rate = ufl.sqrt(forms.rate_squared(u))
+    outputs: dict[str, Any] = {"u": u, "p": p, "shear_rate": rate}
+    pressure = forms.confining_pressure(p, setup.pressure_floor)
+    if setup.mu is None:
+        eta = dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.viscosity))
+    else:
+        eta = forms.viscosity(u, pressure, mu=setup.mu, kind=setup.regularisation, eps_reg=eps_reg)
+        regularised = forms.regularised_rate(forms.rate_squared(u), setup.regularisation, eps_reg,
+                                             setup.mu, pressure)
+        outputs["I"] = setup.mu.inertial_number(regularised, pressure)
+    outputs["eta"] = eta * ufl.as_ufl(1.0)  # a Constant is not an interpolable expression
+    F = forms.stokes_like_2d(u, p, v, q, eta=eta, thesis=setup.thesis, n=n, ds_out=ds(OUTLET), dx=dx)
+    if setup.density > 0.0:
+        F += forms.inertia_2d(u, u_old, v, density=setup.density,
+                              dt=dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.dt)), dx=dx)
+    problem = NonlinearProblem(w=w, residual=F, jacobian=ufl.derivative(F, w), bcs=_velocity_bcs(W, tags))
+    flux = tuple(dolfinx.fem.form(ufl.inner(u, n) * ds(tag)) for tag in (INLET, OUTLET))
+    floor_area = dolfinx.fem.form(ufl.conditional(ufl.lt(p + 1.0, setup.pressure_floor), 1.0, 0.0) * dx)
+    return _Fields(problem, w_old, eps_reg, outputs, flux, floor_area)
+
+
+def _sum(form: Any, comm: MPI.Comm) -> float:
+    return float(comm.allreduce(dolfinx.fem.assemble_scalar(form), op=MPI.SUM))
+
+
+def _profile(velocity: Any, x: float, y: np.ndarray, comm: MPI.Comm) -> np.ndarray:
+    points = np.zeros((y.size, 3))
+    points[:, 0], points[:, 1] = x, y
+    return gather_values(velocity, points, comm)[:, 0]
+
+
+def _step(fields: _Fields, setup: Channel2D, first: bool) -> ContinuationResult:
+    """One backward-Euler step. The first starts from rest, so it goes down the regularisation
+    from ``setup.start``. Later steps try the target directly from the previous state, and go
+    down from ``setup.start`` only if that fails (a yield surface moved across a cell)."""
+    def set_eps(value: float) -> None:
+        fields.eps_reg.value = value
+
+    def down_from(start: float) -> ContinuationResult:
+        return continuation(fields.problem, set_eps, start, setup.target, factor=setup.factor,
+                            rtol=setup.rtol, max_it=setup.max_iterations)
+
+    if first or setup.start <= setup.target:
+        return down_from(setup.start)
+    try:
+        return down_from(setup.target)
+    except SolverError:
+        return down_from(setup.start)
+
+
+def solve(setup: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
+          fields_path: Optional[str] = None) -> Channel2DResult:
+    """March ``setup.steps`` backward-Euler steps from rest; sample the profiles at the end.
+
+    With ``fields_path``, u*, p*, |γ̇*|, I (µ(I)) and η* go to an XDMF time series every
+    ``output_every`` steps (time in s). A failed step raises :class:`SolverError` naming the step;
+    the fields of earlier output times stay in the file, the failed state is never written.
+    """
+    fields = _build(setup, comm)
+    w = fields.problem.w
+    records = []
+    writer = FieldWriter(fields_path, w.function_space.mesh, fields.outputs) if fields_path else None
+    with writer or contextlib.nullcontext():
+        for step in range(1, setup.steps + 1):
+            try:
+                history = _step(fields, setup, first=step == 1)
+            except SolverError as exc:
+                raise SolverError(f"time step {step}/{setup.steps} (t = {step * setup.dt * setup.time_scale:.4g} s): "
+                                  f"{str(exc).split(chr(10))[0]}", log_tail=exc.log_tail) from None
+            if not np.all(np.isfinite(w.x.array)):
+                raise SolverError(f"time step {step}: non-finite solution; not written")
+            records += history.records
+            fields.w_old.x.array[:] = w.x.array
+            if writer is not None and (step % setup.output_every == 0 or step == setup.steps):
+                writer.write(step * setup.dt * setup.time_scale)
+    velocity = w.sub(0).collapse()
+    velocity = velocity[0] if isinstance(velocity, tuple) else velocity  # 0.5 returns (function, map)
+    pressure = w.sub(1).collapse()
+    pressure = pressure[0] if isinstance(pressure, tuple) else pressure
+    y = np.linspace(0.0, 1.0, PROFILE_POINTS)
+    probe_x = min(PROBE_X, setup.length)
+    owned = pressure.function_space.dofmap.index_map.size_local
+    space = w.function_space
+    return Channel2DResult(
+        y=y, u_outlet=_profile(velocity, setup.length, y, comm), u_probe=_profile(velocity, probe_x, y, comm),
+        probe_x=probe_x, flux_in=-_sum(fields.flux[0], comm), flux_out=_sum(fields.flux[1], comm),
+        history=ContinuationResult(records, history.reached, history.f_ref), steps=setup.steps,
+        dofs=int(space.dofmap.index_map.size_global * space.dofmap.index_map_bs),
+        min_pressure=float(comm.allreduce(np.min(pressure.x.array[:owned]) + 1.0, op=MPI.MIN)),
+        floor_fraction=_sum(fields.floor_area, comm) / setup.length)
+
+
+# ----------------------------------------------------------------------------- diagnostics
+def peak_to_mean(y: np.ndarray, u: np.ndarray) -> float:
+    """max u / mean u across the channel: 1.5 for the parabola, → 1 for a plug (Fig. 4.6)."""
+    return float(np.max(u) / np.trapz(u, y))
+
+
+def plug_fraction(y: np.ndarray, u: np.ndarray, within: float = 0.05) -> float:
+    """Fraction of the width where u is within ``within`` of its maximum (0.22 for the parabola)."""
+    return float(np.trapz((u >= (1.0 - within) * np.max(u)).astype(float), y))

@@ -1,0 +1,158 @@
+"""The thesis's 2-D inlet channel (§4.4, Figs 4.5–4.6) on DOLFINx: Taylor–Hood, backward Euler."""
+
+from __future__ import annotations
+
+import shutil
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator.errors import InputError, SolverError
+from orchestrator.scene import Scene, load_scene, scene_from_dict, scene_to_dict
+
+from .conftest import SCENES
+
+#: P2 contains the parabola, and P1 the linear pressure: the steady discrete solution is the exact
+#: Poiseuille flow, so the only errors left are the undecayed transient (the slowest symmetric,
+#: flux-free Stokes mode decays like e^(-80 t*/Re); < 1e-12 after 80 H/U at Re = 100) and the
+#: Newton tolerance (1e-10 F_ref). 1e-6 leaves margin for both.
+POISEUILLE_TOLERANCE = 1e-6
+#: ∫ q ∇·u = 0 holds for q = 1 (in P1): flux in = flux out to the linear solve's round-off
+MASS_TOLERANCE = 1e-10
+
+
+def inlet_scene(name: str, *, geometry: dict[str, Any] | None = None, rheology: dict[str, Any] | None = None,
+                regularisation: dict[str, Any] | None = None, **numerics: Any) -> Scene:
+    """A shipped inlet-channel scene with overrides, section by section."""
+    raw = scene_to_dict(load_scene(SCENES / f"{name}.toml"))
+    raw["geometry"].update(geometry or {})
+    raw["rheology"].update(rheology or {})
+    raw["numerics"].update(numerics)
+    raw["numerics"]["regularisation"].update(regularisation or {})
+    return scene_from_dict(raw)
+
+
+def outlet_profile(result: Any) -> pd.DataFrame:
+    return pd.read_csv(result.run_dir / "profile.csv")
+
+
+# --------------------------------------------------------------------------- Newtonian (Fig. 4.5)
+def test_newtonian_re100_outlet_is_poiseuille_and_mass_is_conserved(run_scene) -> None:
+    result = run_scene(inlet_scene("channel_newtonian_fenicsx"))
+    m = result.metrics
+    assert m["converged"] and m["reynolds"] == pytest.approx(100.0)
+    assert m["outlet_l2_error"] < POISEUILLE_TOLERANCE
+    assert m["probe_l2_error"] < POISEUILLE_TOLERANCE and m["probe_x"] == 2.5
+    assert m["mass_balance_error"] < MASS_TOLERANCE
+    assert m["flux_in"] == pytest.approx(2.0 / 3.0, rel=1e-12)  # ∫ 4y(1-y) dy
+    profile = outlet_profile(result)
+    assert list(profile.columns) == ["y", "u"] and profile["y"].iloc[-1] == 1.0
+    assert (result.run_dir / "figures" / "profile.png").exists()
+    assert not (result.run_dir / "work" / "fields.xdmf").exists()  # 'fields' not asked for
+
+
+@pytest.mark.parametrize("viscosity, reynolds", [(3.0, 500.0), (1.5, 1000.0)])
+def test_newtonian_high_re_outlet_is_poiseuille(run_scene, viscosity, reynolds) -> None:
+    """Slowest mode e^(-80 t*/Re): 400 H/U (Re 500) and 800 H/U (Re 1000) leave < 1e-12.
+    Cheap (≈ 2 s each: 40 large implicit steps), so not marked slow."""
+    scene = inlet_scene("channel_newtonian_fenicsx", rheology={"viscosity": viscosity},
+                        duration=0.8 * reynolds, time_step=0.02 * reynolds)
+    m = run_scene(scene).metrics
+    assert m["reynolds"] == pytest.approx(reynolds)
+    assert m["outlet_l2_error"] < POISEUILLE_TOLERANCE and m["mass_balance_error"] < MASS_TOLERANCE
+
+
+def test_fields_written_at_output_times(run_scene) -> None:
+    scene = scene_from_dict({**scene_to_dict(inlet_scene("channel_newtonian_fenicsx", duration=8.0,
+                                                         output_interval=4.0)),
+                             "outputs": ["profile", "fields"]})
+    result = run_scene(scene)
+    xdmf = (result.run_dir / "work" / "fields.xdmf").read_text()
+    for name in ("u", "p", "shear_rate", "eta"):
+        assert f'Name="{name}"' in xdmf
+    assert xdmf.count("/Function/u/") == 2  # t = 4 s and 8 s, not every step
+    assert result.metrics["time_steps"] == 4
+
+
+# --------------------------------------------------------------------------- µ(I) (Fig. 4.6)
+def test_mu_i_channel_scene_converges_fast_and_conserves_mass(run_scene) -> None:
+    m = run_scene(inlet_scene("channel_fenicsx")).metrics
+    assert m["converged"] and m["time_steps"] == 40 and m["wall_time"] < 60.0
+    assert m["mass_balance_error"] < MASS_TOLERANCE
+    assert m["outlet_peak_to_mean"] < 1.1  # a plug: 1.5 for the inflow parabola
+    assert m["pressure_floor_area_fraction"] == 0.0  # P0 = 1000 Pa: P stays near P0
+
+
+def test_mu_i_outlet_profile_with_inflow_velocity(run_scene) -> None:
+    """Measured trend, which is NOT the thesis's Fig. 4.6 (docs/fenicsx.md): at t_f = 8 s the
+    outlet is already a plug at U_max = 0.25 and 1 m/s (I ≪ I0: rate-independent friction, same
+    dimensionless profile), and inertia (ρU²/P0 = 6 at 2 m/s) keeps it less flat at 2 m/s."""
+    flatness = {}
+    for u_max in (0.25, 1.0, 2.0):
+        m = run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": u_max})).metrics
+        assert m["converged"] and m["mass_balance_error"] < MASS_TOLERANCE
+        flatness[u_max] = m["outlet_peak_to_mean"]
+    assert flatness[0.25] == pytest.approx(flatness[1.0], abs=2e-3)
+    assert flatness[2.0] > flatness[1.0] + 1e-2
+    assert all(1.0 < f < 1.1 for f in flatness.values())
+
+
+def test_thesis_divergence_runs_and_differs_from_full(run_scene) -> None:
+    """η∇²u (eq. 4.8) against ∇·(2ηD). From rest the thesis form does not converge below δ ≈ 0.45
+    on this mesh, so both run at δ = 1 (units U/H) for 2 s."""
+    kwargs = dict(regularisation={"delta": 1.0}, duration=2.0)
+    full = run_scene(inlet_scene("channel_fenicsx", **kwargs))
+    thesis = run_scene(inlet_scene("channel_fenicsx", stress_divergence="thesis", **kwargs))
+    assert thesis.metrics["converged"] and thesis.metrics["stress_divergence"] == "thesis"
+    assert thesis.metrics["mass_balance_error"] < MASS_TOLERANCE
+    u_full, u_thesis = outlet_profile(full)["u"].to_numpy(), outlet_profile(thesis)["u"].to_numpy()
+    difference = np.sqrt(np.mean((u_thesis - u_full) ** 2) / np.mean(u_full**2))
+    assert difference > 0.05
+    assert thesis.metrics["outlet_peak_to_mean"] > full.metrics["outlet_peak_to_mean"] + 0.1
+
+
+def test_pressure_floor_active_stays_finite_and_converges(run_scene) -> None:
+    """The floor P* ≥ floor is what keeps I = c|γ̇|/sqrt(P*) finite as P → 0. Here P* dips to
+    ≈ 0.93 at the inlet corners whatever P0 (the friction scales with P0), and cases with
+    ρU²/P0 ≳ 5 that would drive P* to 0 do not converge from rest (docs/fenicsx.md), so the floor
+    is raised above the dip to make it active on part of the domain."""
+    result = run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": 0.25},
+                                   pressure_floor=0.95, duration=2.0))
+    m = result.metrics
+    assert m["converged"] and m["min_pressure"] < 0.95
+    assert 0.0 < m["pressure_floor_area_fraction"] < 0.5
+    assert np.all(np.isfinite(outlet_profile(result)["u"]))
+
+
+def test_newton_divergence_is_a_solver_error_with_history(run_scene, tmp_path) -> None:
+    """ρU²/P0 = 24 from rest: the first step's line search fails; nothing is written."""
+    with pytest.raises(SolverError, match="time step 1/") as info:
+        run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": 4.0}, duration=0.4))
+    assert "|F|" in info.value.log_tail
+    run_dir = next((tmp_path / "results").iterdir())
+    assert not (run_dir / "profile.csv").exists()
+
+
+@pytest.mark.parametrize("override, message", [
+    ({"time_step": None}, "time_step"),
+    ({"element_degree": 1}, "Taylor–Hood"),
+])
+def test_bad_inlet_input_refused(run_scene, override, message) -> None:
+    with pytest.raises(InputError, match=message):
+        run_scene(inlet_scene("channel_newtonian_fenicsx", **override))
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")
+def test_two_processes_agree_with_one(run_scene) -> None:
+    def make() -> Scene:
+        return inlet_scene("channel_fenicsx", duration=1.0)
+
+    serial = run_scene(make())
+    parallel = run_scene(make(), np=2)
+    assert parallel.metrics["mpi_processes"] == 2 and parallel.metrics["converged"]
+    difference = np.max(np.abs(outlet_profile(parallel)["u"] - outlet_profile(serial)["u"]))
+    assert difference < 1e-7  # Newton stops at 1e-9 F_ref, not at the same iterate bit for bit
+    assert parallel.metrics["mass_balance_error"] < MASS_TOLERANCE

@@ -76,10 +76,12 @@ def test_check_json_reports_real_versions(tmp_path):
     res = grainflow("check", "--json", cwd=tmp_path)
     data = json.loads(res.stdout)
     found = {c["name"]: c for c in data["components"]}
-    assert res.returncode == (0 if data["ok"] else 1)
-    assert found["numpy"]["found"] and found["numpy"]["version"].count(".") >= 1
-    if found["liggghts"]["found"]:
-        assert found["liggghts"]["version"].startswith("3.")
+    # `make test` installs every solver first, so a missing one is a failure here, not a skip
+    # that would let solver tests pass vacuously
+    assert res.returncode == 0 and data["ok"], [c for c in data["components"] if not c["found"]]
+    assert found["liggghts"]["version"].startswith("3.")
+    assert found["dolfinx"]["version"].startswith("0.") and found["mpi"]["version"]
+    assert found["numpy"]["version"].count(".") >= 1
 
 
 def test_every_subcommand_has_help(tmp_path):

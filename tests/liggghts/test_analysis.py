@@ -89,3 +89,15 @@ def test_kinematic_fit_recovers_b():
         acc.add(x, z, -kinematic_velocity(x, zk, b_true, q, dim=2))
     fit = fit_b_of_z(heights, acc.x_grid, acc.profiles(), 0.0)
     np.testing.assert_allclose(fit.b, b_true, rtol=0.03)
+
+
+def test_grain_overlaps_exact_on_a_constructed_pair_set():
+    from orchestrator.analysis.overlaps import grain_overlaps
+
+    d = 1e-3
+    # three grains on a line: gaps of d - 1e-5 (overlap 1e-5) and d - 3e-5 (overlap 3e-5); a far one
+    x = np.array([0.0, d - 1e-5, 2 * d - 4e-5, 10 * d])
+    o = grain_overlaps(x, np.zeros(4), np.zeros(4), d / 2)
+    assert o.contacts == 2
+    assert o.mean == pytest.approx(2e-5, rel=1e-9) and o.max == pytest.approx(3e-5, rel=1e-9)
+    assert grain_overlaps(np.array([0.0, 2 * d]), np.zeros(2), np.zeros(2), d / 2).contacts == 0

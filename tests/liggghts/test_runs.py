@@ -43,6 +43,8 @@ def test_small_silo_end_to_end(silo_small_run):
     start, end = m["steady_window_s"]
     assert 0 <= start < end and end - start > 0.1
     assert json.loads((result.run_dir / "metrics.json").read_text())["flow_rate_grains_per_s"] == m["flow_rate_grains_per_s"]
+    # overlaps are measured, not assumed: positive, and the mean far below the max
+    assert 0 < m["mean_overlap_over_d"] < m["max_overlap_over_d"] < 0.2
 
 
 @requires_liggghts

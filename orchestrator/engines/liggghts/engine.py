@@ -19,6 +19,7 @@ import pandas as pd
 from orchestrator.analysis import figures
 from orchestrator.analysis.collision import measure_collision
 from orchestrator.analysis.discharge import block_average_rate, steady_window
+from orchestrator.analysis.overlaps import grain_overlaps
 from orchestrator.analysis.packing import slab_packing_fraction, time_average
 from orchestrator.analysis.profiles import ProfileAccumulator, fit_b_of_z, peak_position
 from orchestrator.engines.base import RunOptions
@@ -264,6 +265,7 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
     heights = _profile_heights(geo, d, deck.meta["levels"]["expected_fill"])
     acc = ProfileAccumulator(heights, np.arange(0.0, geo.width_x + 1e-12, d / 4), band=d, kernel=d / 2)
     packing_t, packing_phi = [], []
+    overlap_mean, overlap_max = [], []
     vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
@@ -276,6 +278,10 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
             snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
         if window is not None and not (window[0] <= t <= window[1]):
             continue
+        if "radius" in snap.columns:  # is the stiffness stiff enough? (mean overlap < 0.5 % d)
+            overlaps = grain_overlaps(snap.column("x"), snap.column("y"), snap.column("z"), snap.column("radius"))
+            overlap_mean.append(overlaps.mean)
+            overlap_max.append(overlaps.max)
         if scene.wants(Output.ORIFICE_PACKING):
             packing_t.append(t)
             packing_phi.append(slab_packing_fraction(snap.column("x"), snap.column("y"), snap.column("z"),
@@ -284,6 +290,9 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
             mass = snap.column("radius") ** 3 if "radius" in snap.columns else 1.0
             acc.add(snap.column("x"), snap.column("z"), snap.column("vz"), mass)
     metrics: dict[str, Any] = {"snapshots": snapshots}
+    if overlap_mean:
+        metrics.update(mean_overlap_over_d=float(np.mean(overlap_mean)) / d,
+                       max_overlap_over_d=float(np.max(overlap_max)) / d)
     if scene.wants(Output.ORIFICE_PACKING):
         phi, sem, n = time_average(packing_phi)
         run.write_table("orifice_packing", pd.DataFrame({"t": packing_t, "phi": packing_phi}))

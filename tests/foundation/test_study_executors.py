@@ -68,3 +68,13 @@ def test_every_run_is_validated_before_any_runs(tmp_path, couette):
     with pytest.raises(InputError, match=r"(?s)run 1 .*geometry.plate_velocity = -0.1"):
         _study(tmp_path, couette, {"kind": "local"}, {"geometry.plate_velocity": [0.1, -0.1]})
     assert not (tmp_path / "results").exists()
+
+
+def test_shipped_study_definitions_validate_every_run():
+    from orchestrator.paths import WORKFLOWS
+
+    studies = sorted((WORKFLOWS / "studies").glob("*.toml"))
+    assert len(studies) >= 5
+    for path in studies:
+        study, scenes = load_study(path)
+        assert len(scenes) == len(study.points()) >= 3, path.name

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -67,3 +68,18 @@ def test_small_silo_archives_deck_meshes_logs_tables_figures(silo_small_run):
                  "logs/log.liggghts", "tables/flow.csv", "tables/velocity_profiles.csv",
                  "figures/discharge.png", "figures/velocity_profiles.png", "figures/kinematic_b.png"):
         assert (run_dir / name).stat().st_size > 0, name
+
+
+@requires_liggghts
+def test_small_silo_under_mpirun_two_ranks(tmp_path):
+    """mpirun -np 2 with an x split (a z split would leave one rank idle above the fill)."""
+    from orchestrator.engines import RunOptions
+
+    result = execute(scene("silo_small", "numerics.duration=0.06", "outputs=['flow_rate']"), tmp_path,
+                     RunOptions(np=2))
+    m = result.metrics
+    deck = (result.run_dir / "work" / "in.liggghts").read_text()
+    assert re.search(r"^processors\s+2 1 1\s*$", deck, flags=re.M)
+    assert "Loop time of" in (result.run_dir / "logs" / "liggghts.screen").read_text()
+    assert m["np"] == 2 and m["flow_rate_grains_per_s"] > 0
+    assert abs(m["n_grains_max"] / 1500 - 1) < 0.01 and m["n_grains_min"] >= 0.99 * 1500

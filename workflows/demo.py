@@ -16,7 +16,7 @@ from orchestrator.engines import RunOptions
 from orchestrator.errors import GrainflowError
 from orchestrator.execute import execute
 from orchestrator.paths import SCENES
-from orchestrator.report import build_report
+from orchestrator.report import KEY_METRICS, build_report
 from orchestrator.scene import load_scene
 
 #: (scene, why it is in the demo)
@@ -25,6 +25,8 @@ DEMO_SCENES = (
     ("silo_small", "LIGGGHTS: a small silo discharging with recycling"),
     ("couette_fenicsx", "DOLFINx: µ(I) Couette flow with gravity"),
     ("couette_analytic", "theory: the semi-analytic Couette profile of the same groups"),
+    ("poiseuille_fenicsx", "DOLFINx: µ(I) Poiseuille flow with its rigid central plug"),
+    ("channel_fenicsx", "DOLFINx: the thesis's inlet channel, Taylor–Hood in time"),
 )
 
 
@@ -43,10 +45,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"demo failed on {name}:\n{exc}", file=sys.stderr)
             return exc.exit_code
         run_dirs.append(result.run_dir)
-        shown = {k: v for k, v in result.metrics.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
         print(f"    {result.run_dir} ({time.perf_counter() - start:.1f} s{', cached' if result.cached else ''})")
-        for key in list(shown)[:8]:
-            print(f"    {key:30s} {shown[key]:.6g}")
+        for key in KEY_METRICS:
+            value = result.metrics.get(key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                print(f"    {key:30s} {value:.6g}")
     page = build_report(run_dirs, args.out / "report")
     print(f"==> report: {page}")
     return 0

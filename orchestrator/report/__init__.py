@@ -28,8 +28,8 @@ from orchestrator.scene.derived import channel_groups, mu_i_rheology
 KEY_METRICS = (
     "lambda", "eps", "alpha", "beta", "lambda_c", "static_height", "u_max",
     "flow_rate_grains_per_s", "flow_rate_ci95", "orifice_packing_fraction",
-    "restitution_measured", "contact_time_measured", "newton_iterations", "converged",
-    "l2_error_vs_theory",
+    "mean_overlap_over_d", "restitution_measured", "contact_time_measured", "newton_iterations",
+    "converged", "l2_error",
 )
 
 

@@ -328,8 +328,15 @@ def _cross_field_problems(scene: Scene) -> list[str]:
                 "material: give exactly one of contact_time (t_c, s) or stiffness (k_n, N/m) "
                 f"for the hooke law (got contact_time={mat.contact_time}, stiffness={mat.stiffness})"
             )
-        if mat.contact_model == "hertz" and mat.youngs_modulus is None:
-            problems.append("material.youngs_modulus: required by contact_model = 'hertz' (Pa)")
+        if mat.contact_model == "hertz":
+            if mat.youngs_modulus is None:
+                problems.append("material.youngs_modulus: required by contact_model = 'hertz' (Pa)")
+            for unused in ("contact_time", "stiffness"):
+                if getattr(mat, unused) is not None:
+                    problems.append(
+                        f"material.{unused}: not used by contact_model = 'hertz' (t_c follows from "
+                        "youngs_modulus, poisson_ratio and the impact speed); remove it"
+                    )
     if isinstance(geo, SiloGeometry):
         problems += _silo_problems(geo, mat.diameter)
     if isinstance(geo, ChannelGeometry):

@@ -145,3 +145,10 @@ def test_scenes_are_immutable(silo):
     with pytest.raises(Exception):
         scene.material.friction = 0.1  # type: ignore[misc]
     assert copy.deepcopy(scene) == scene
+
+
+def test_hertz_refuses_hooke_parameters(silo):
+    silo["material"].update(contact_model="hertz", youngs_modulus=1e7)
+    assert "material.contact_time: not used by contact_model = 'hertz'" in _error(silo)
+    del silo["material"]["contact_time"]
+    assert scene_from_dict(silo).material.contact_model == "hertz"

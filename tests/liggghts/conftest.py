@@ -17,6 +17,17 @@ def scene(name: str, *overrides: str) -> Scene:
     return load_scene(SCENES / f"{name}.toml", list(overrides))
 
 
+def hertz_collision(**material) -> Scene:
+    """The collision scene with the Hertz law (its t_c comes from E, ν and the impact speed)."""
+    from orchestrator.scene import scene_from_dict
+    from orchestrator.scene.loading import read_toml
+
+    raw = read_toml(SCENES / "collision_liggghts.toml")
+    del raw["material"]["contact_time"]
+    raw["material"].update(contact_model="hertz", **material)
+    return scene_from_dict(raw)
+
+
 @pytest.fixture(scope="session")
 def silo_small_run(tmp_path_factory):
     """The small silo of workflows/scenes, run once for all the end-to-end checks."""

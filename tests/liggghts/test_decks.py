@@ -17,7 +17,7 @@ from orchestrator.engines.liggghts.deck import build_deck
 from orchestrator.engines.liggghts.engine import LiggghtsEngine
 from orchestrator.errors import InputError
 
-from .conftest import scene
+from .conftest import hertz_collision, scene
 
 GOLDEN = Path(__file__).parent / "golden"
 
@@ -144,6 +144,6 @@ def test_box_too_small_for_the_grains_is_refused():
 
 
 def test_hertz_needs_a_modulus_liggghts_accepts():
-    bad = scene("collision_liggghts", 'material.contact_model="hertz"', "material.youngs_modulus=1e6")
+    bad = hertz_collision(youngs_modulus=1e6)
     with pytest.raises(InputError, match=r"material.youngs_modulus = 1e\+06 Pa"):
         LiggghtsEngine().check(bad)

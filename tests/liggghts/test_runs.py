@@ -10,7 +10,7 @@ import pytest
 
 from orchestrator.execute import execute
 
-from .conftest import requires_liggghts, scene
+from .conftest import hertz_collision, requires_liggghts, scene
 
 
 @requires_liggghts
@@ -83,3 +83,29 @@ def test_small_silo_under_mpirun_two_ranks(tmp_path):
     assert "Loop time of" in (result.run_dir / "logs" / "liggghts.screen").read_text()
     assert m["np"] == 2 and m["flow_rate_grains_per_s"] > 0
     assert abs(m["n_grains_max"] / 1500 - 1) < 0.01 and m["n_grains_min"] >= 0.99 * 1500
+
+
+@requires_liggghts
+def test_hertz_collision_gives_requested_restitution_and_hertz_contact_time(tmp_path):
+    """contact_model = 'hertz': LIGGGHTS derives k_n(δ), γ_n(δ) from E, ν and e_n; the run gives back
+    e_n, and t_c matches the Hertz estimate at the impact speed (Johnson 1985) that sets dt."""
+    result = execute(hertz_collision(youngs_modulus=1e7, poisson_ratio=0.3), tmp_path)
+    m = result.metrics
+    assert re.search(r"^pair_style\s+gran model hertz ", (result.run_dir / "work" / "in.liggghts").read_text(), flags=re.M)
+    assert abs(m["restitution_measured"] / 0.885 - 1) < 0.01
+    # the damped Hertz contact lasts a little longer than the elastic estimate
+    assert 1.0 < m["contact_time_measured"] / m["contact_time_requested"] < 1.15
+
+
+@requires_liggghts
+def test_quasi_2d_periodic_silo_discharges(tmp_path):
+    """periodic_y with a slot orifice across the whole depth: a quasi-2-D silo (thesis §3.4)."""
+    result = execute(
+        scene("silo_small", "geometry.periodic_y=true", "geometry.width_y=2e-3", "geometry.orifice_y=2e-3",
+              "geometry.n_grains=600", "numerics.duration=0.06", "outputs=['flow_rate']"),
+        tmp_path,
+    )
+    m = result.metrics
+    deck = (result.run_dir / "work" / "in.liggghts").read_text()
+    assert re.search(r"^boundary\s+f p f", deck, flags=re.M)
+    assert m["flow_rate_grains_per_s"] > 0 and abs(m["n_grains_max"] / 600 - 1) < 0.01

@@ -154,7 +154,8 @@ def run_liggghts(
     start = time.perf_counter()
     proc = subprocess.Popen(
         command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-        text=True, bufsize=1, env=child_environment(), start_new_session=True,  # own process group: mpirun ranks die with it
+        text=True, encoding="utf-8", errors="replace",  # a stray byte must not kill the reader
+        bufsize=1, env=child_environment(), start_new_session=True,  # own process group: mpirun ranks die with it
     )
     if on_start is not None:
         on_start(proc)
@@ -162,9 +163,11 @@ def run_liggghts(
 
     def pump() -> None:
         assert proc.stdout is not None
-        for text in proc.stdout:
-            lines.put(text)
-        lines.put(None)
+        try:
+            for text in proc.stdout:
+                lines.put(text)
+        finally:  # whatever happens to the reader, the main loop must learn the output has ended
+            lines.put(None)
 
     threading.Thread(target=pump, daemon=True).start()
     screen: list[str] = []

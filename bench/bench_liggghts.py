@@ -24,7 +24,6 @@ from pathlib import Path
 import pandas as pd
 
 from orchestrator.engines.liggghts.runner import child_environment, liggghts_command
-from orchestrator.environment import detect
 from orchestrator.execute import execute
 from orchestrator.io.dump import iter_dump
 from orchestrator.paths import PROJECT_ROOT, SCENES
@@ -34,13 +33,9 @@ from orchestrator.scene import load_scene
 def overhead(duration: float, root: Path) -> dict[str, float]:
     """Wall time of grainflow's whole run vs bare LIGGGHTS on the same inputs."""
     scene = load_scene(SCENES / "silo_small.toml", [f"numerics.duration={duration}"])
-    # the manifest's environment probe imports dolfinx/petsc4py/numba once per process: timed apart
-    t0 = time.perf_counter()
-    detect()
-    probe = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t0 = time.perf_counter()  # everything a user waits for, manifest probes included
     result = execute(scene, root / "grainflow", force=True)
-    grainflow = time.perf_counter() - t0 + probe
+    grainflow = time.perf_counter() - t0
     bare_dir = root / "bare"
     shutil.copytree(result.run_dir / "work", bare_dir,
                     ignore=shutil.ignore_patterns("dump.*", "flow.txt", "log.*", "vtk"))
@@ -50,9 +45,8 @@ def overhead(duration: float, root: Path) -> dict[str, float]:
     bare = time.perf_counter() - t0
     inside = result.metrics["liggghts_wall_seconds"]
     return {"grainflow_s": grainflow, "bare_liggghts_s": bare, "liggghts_inside_grainflow_s": inside,
-            "environment_probe_s": probe, "deck_parse_analysis_figures_s": grainflow - probe - inside,
-            "overhead_fraction": (grainflow - bare) / grainflow,
-            "overhead_fraction_without_probe": (grainflow - probe - bare) / (grainflow - probe)}
+            "outside_liggghts_s": grainflow - inside,
+            "overhead_fraction": (grainflow - bare) / grainflow}
 
 
 def _header_lines(path: Path) -> list[int]:
@@ -125,9 +119,8 @@ def main() -> None:
     out.write_text(json.dumps(results, indent=2) + "\n")
     o, p, m = results["overhead"], results["parsing"], results["memory_peak_bytes"]
     print(f"overhead: grainflow {o['grainflow_s']:.2f} s, bare liggghts {o['bare_liggghts_s']:.2f} s "
-          f"-> {100 * o['overhead_fraction']:.2f} % of wall time ({100 * o['overhead_fraction_without_probe']:.2f} % "
-          f"without the {o['environment_probe_s']:.2f} s environment probe; deck+parsing+analysis+figures "
-          f"{o['deck_parse_analysis_figures_s']:.2f} s)")
+          f"-> {100 * o['overhead_fraction']:.2f} % of wall time (outside LIGGGHTS: deck, manifest, "
+          f"parsing, analysis, figures {o['outside_liggghts_s']:.2f} s)")
     print(f"parsing {p['file_mb']:.1f} MB: grainflow {p['grainflow_mb_per_s']:.1f} MB/s, "
           f"pandas.read_csv {p['pandas_mb_per_s']:.1f} MB/s (ratio {p['ratio']:.2f})")
     print("parser peak memory by snapshots: " + ", ".join(f"{n}: {b / 1e6:.2f} MB" for n, b in m.items()))

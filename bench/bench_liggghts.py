@@ -46,7 +46,9 @@ def overhead(duration: float, root: Path) -> dict[str, float]:
     inside = result.metrics["liggghts_wall_seconds"]
     return {"grainflow_s": grainflow, "bare_liggghts_s": bare, "liggghts_inside_grainflow_s": inside,
             "outside_liggghts_s": grainflow - inside,
-            "overhead_fraction": (grainflow - bare) / grainflow}
+            "overhead_fraction": (grainflow - bare) / grainflow,
+            # robust to the machine's noise: time grainflow spends outside the LIGGGHTS process
+            "outside_fraction": (grainflow - inside) / grainflow}
 
 
 def _header_lines(path: Path) -> list[int]:
@@ -119,8 +121,9 @@ def main() -> None:
     out.write_text(json.dumps(results, indent=2) + "\n")
     o, p, m = results["overhead"], results["parsing"], results["memory_peak_bytes"]
     print(f"overhead: grainflow {o['grainflow_s']:.2f} s, bare liggghts {o['bare_liggghts_s']:.2f} s "
-          f"-> {100 * o['overhead_fraction']:.2f} % of wall time (outside LIGGGHTS: deck, manifest, "
-          f"parsing, analysis, figures {o['outside_liggghts_s']:.2f} s)")
+          f"-> {100 * o['overhead_fraction']:.2f} % of wall time; outside the LIGGGHTS process (deck, "
+          f"manifest, parsing, analysis, figures): {o['outside_liggghts_s']:.2f} s = "
+          f"{100 * o['outside_fraction']:.2f} %")
     print(f"parsing {p['file_mb']:.1f} MB: grainflow {p['grainflow_mb_per_s']:.1f} MB/s, "
           f"pandas.read_csv {p['pandas_mb_per_s']:.1f} MB/s (ratio {p['ratio']:.2f})")
     print("parser peak memory by snapshots: " + ", ".join(f"{n}: {b / 1e6:.2f} MB" for n, b in m.items()))

@@ -19,7 +19,7 @@ def profile_figure(
     ylabel: str = r"$y^* = y/H$",
 ) -> Figure:
     """Velocity profiles u*(y*) across a channel, the thesis's way (y up, u along x)."""
-    fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="constrained")
+    fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="tight")
     styles = ["-", "--", ":", "-."]
     for i, (name, (y, u)) in enumerate(curves.items()):
         ax.plot(u, y, styles[i % len(styles)], label=name, lw=1.6)

@@ -117,7 +117,7 @@ def _silo_comparison(records: list[RunRecord]):
     silo = [r for r in records if "flow_rate_grains_per_s" in r.metrics and "orifice_packing_fraction" in r.metrics]
     if len(silo) < 2:
         return None
-    fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="constrained")
+    fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="tight")
     phi = [r.metrics["orifice_packing_fraction"] for r in silo]
     q = [r.metrics["flow_rate_grains_per_s"] for r in silo]
     err = [r.metrics.get("flow_rate_ci95", 0.0) for r in silo]

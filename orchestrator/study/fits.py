@@ -45,7 +45,7 @@ def fit_study(law: str, scenes: list[Scene], rows: list[dict[str, Any]], folder:
     ci = np.array([r.get("flow_rate_ci95") or 0.0 for _, r in pairs])
     sigma = ci / CI95_PER_SIGMA if np.all(ci > 0) else None
     d = pairs[0][0].material.diameter
-    fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="constrained")
+    fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="tight")
     if law == "beverloo":
         D = hydraulic_diameter([s.geometry.orifice_x for s, _ in pairs], [s.geometry.orifice_y for s, _ in pairs])
         phi = float(np.mean([r.get(PHI_KEY, 0.6) for _, r in pairs]))

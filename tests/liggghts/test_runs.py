@@ -109,3 +109,16 @@ def test_quasi_2d_periodic_silo_discharges(tmp_path):
     deck = (result.run_dir / "work" / "in.liggghts").read_text()
     assert re.search(r"^boundary\s+f p f", deck, flags=re.M)
     assert m["flow_rate_grains_per_s"] > 0 and abs(m["n_grains_max"] / 600 - 1) < 0.01
+
+
+@requires_liggghts
+def test_rolling_friction_deck_runs(tmp_path):
+    """LIGGGHTS accepts the rolling-friction model and its coefficient (the deck test only reads text)."""
+    result = execute(
+        scene("silo_small", 'effects=["gravity", "friction", "wall_friction", "rotation", "rolling_friction", "recycling"]',
+              "material.rolling_friction=0.1", "geometry.n_grains=600", "numerics.duration=0.03",
+              'outputs=["flow_rate"]'),
+        tmp_path,
+    )
+    assert "rolling_friction cdt" in (result.run_dir / "work" / "in.liggghts").read_text()
+    assert result.metrics["grains_poured"] == 600 and result.metrics["dangerous_builds"] == 0

@@ -27,7 +27,6 @@ from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.engines.liggghts.deck import FILL_PACKING, PACKING_SLAB, Deck, build_deck
 from orchestrator.engines.liggghts.runner import RunOutcome, liggghts_command, run_liggghts
 from orchestrator.errors import InputError, SolverError
-from orchestrator.figures import plt
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
@@ -227,10 +226,8 @@ def _flow_metrics(run: RunDirectory, t_open: float) -> tuple[dict[str, Any], tup
     steady = (t >= window.start) & (t <= window.end)
     fig = figures.discharge_figure(t, count, window, rate.mean, rate.ci95, RATE_FIGURE_WINDOW)
     run.save_figure("discharge", fig)
-    plt.close(fig)
     fig = figures.series_figure(t, flow["atoms"].to_numpy(), "grains in the simulation", "recycling keeps N")
     run.save_figure("n_grains", fig)
-    plt.close(fig)
     metrics = {
         "flow_rate_grains_per_s": rate.mean,
         "flow_rate_ci95": rate.ci95,
@@ -300,7 +297,6 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
             fig = figures.series_figure(np.array(packing_t), np.array(packing_phi), "φ above the orifice",
                                         f"slab 0 < z < {PACKING_SLAB:g} d over the orifice")
             run.save_figure("orifice_packing", fig)
-            plt.close(fig)
         metrics.update(orifice_packing_fraction=phi, orifice_packing_sem=sem, orifice_packing_samples=n)
     if scene.wants(Output.VELOCITY_PROFILES) and acc.snapshots:
         profiles = acc.profiles()
@@ -312,7 +308,6 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
         for name, fig in (("velocity_profiles", figures.profiles_figure(acc.x_grid, profiles, fit, cx, d)),
                           ("kinematic_b", figures.b_figure(fit, d))):
             run.save_figure(name, fig)
-            plt.close(fig)
         finite = np.isfinite(fit.b)
         metrics.update(
             profile_heights_m=heights.tolist(),

@@ -13,7 +13,10 @@ from orchestrator.theory.silo import beverloo_flow_rate
 # "no NaN, no warning spam": any warning (numpy RuntimeWarning included) fails a test
 pytestmark = pytest.mark.filterwarnings("error")
 
-runner = CliRunner()
+try:  # Click < 8.2 (Debian 13's python3-typer 0.15 / click 8.1) mixes stderr into stdout by default
+    runner = CliRunner(mix_stderr=False)
+except TypeError:  # Click >= 8.2 and typer's vendored click (PyPI typer): stderr always separate
+    runner = CliRunner()
 
 
 def run_json(*args: str) -> dict:
@@ -62,7 +65,8 @@ def test_beverloo_evaluate_and_fit(tmp_path: Path) -> None:
     D = np.linspace(4, 18, 8) * d
     Q = beverloo_flow_rate(D, d, 0.6, 1.5, 0.6)
     csv_file = tmp_path / "q.csv"
-    csv_file.write_text("D,Q\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(D, Q)))
+    # float(): numpy >= 2 (Debian 13) reprs a numpy scalar as 'np.float64(...)', not a number
+    csv_file.write_text("D,Q\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(D, Q)))
     out = run_json("beverloo", "--d", str(d), "--fit", str(csv_file), "--orifice", "5e-3")
     assert out["fit"]["params"]["k"] == pytest.approx(1.5, rel=1e-6)
     assert out["C"] == pytest.approx(0.6, rel=1e-6)

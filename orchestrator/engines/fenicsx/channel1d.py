@@ -191,7 +191,7 @@ def write_fields(path: str, mesh: Any, fields: dict[str, Any]) -> None:
 # ----------------------------------------------------------------------------- diagnostics
 def relative_l2(y: np.ndarray, u: np.ndarray, reference: np.ndarray) -> float:
     """‖u - u_ref‖₂/‖u_ref‖₂ over [0, 1] (trapezoid on the sample points)."""
-    return float(np.sqrt(np.trapz((u - reference) ** 2, y) / np.trapz(reference**2, y)))
+    return float(np.sqrt(compat.trapezoid((u - reference) ** 2, y) / compat.trapezoid(reference**2, y)))
 
 
 def sheared_mask(rate: np.ndarray) -> np.ndarray:

@@ -12,7 +12,14 @@ PETSc vector of a Function              ``u.vector``                            
 interpolation points                    ``V.element.interpolation_points()``    property
 bounding-box tree, point collisions     ``BoundingBoxTree``, ``compute_collisions``  ``bb_tree``, ``compute_collisions_points``
 ``apply_lifting``/``set_bc`` keyword    ``scale``                               ``alpha`` (called positionally here)
+trapezoid rule (numpy 1.24 / 2.2)       ``np.trapz``                            ``np.trapezoid`` (``trapz`` deprecated)
 ======================================  ======================================  ==================
+
+Tested for real on both: Debian 12 (dolfinx 0.5.2) and a Debian 13 chroot (python3-dolfinx
+1:0.9.0-7, dolfinx 0.9.0, basix 0.9.0, ufl 2024.2.0, petsc4py 3.22.4, numpy 2.2.4); the calls that
+are the same in both (``mesh.create_interval``/``create_rectangle``, ``meshtags``,
+``locate_dofs_topological``, ``dirichletbc``, ``Function.eval``, ``XDMFFile``) are deliberately
+not wrapped. Results agree between the two to ~1e-14 (docs/fenicsx.md, "Tested on Debian 13").
 
 The petsc4py SNES is driven directly (not ``dolfinx.nls``), so the solver does not depend on the
 ``NewtonSolver`` API that changes again after 0.9.
@@ -153,6 +160,12 @@ def evaluate(function: Any, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]
         return np.zeros(0, dtype=int), np.zeros((0, int(np.prod(function.ufl_shape) or 1)))
     values = function.eval(points[found], np.asarray(cells, dtype=np.int32))
     return np.asarray(found, dtype=int), values
+
+
+def trapezoid(values: np.ndarray, points: np.ndarray) -> float:
+    """Trapezoid rule: ``np.trapezoid`` (numpy >= 2.0, Debian 13), ``np.trapz`` before (Debian 12)."""
+    rule = getattr(np, "trapezoid", None) or np.trapz
+    return float(rule(values, points))
 
 
 def xdmf_file(comm: Any, path: str) -> Any:

@@ -252,6 +252,10 @@ class Numerics(_Strict):
     pressure_floor: _bounded(0.0, 1.0) = Field(
         1e-3, description="floor on P/P0 near a free surface (keeps I finite)"
     )
+    inflow_ramp_time: NonNegative = Field(
+        0.0, description="inlet channel: the inflow rises as (1 - cos(πt/T))/2 over this time T [s] "
+        "(a start without pressure shock); 0 switches it on at t = 0"
+    )
     wall_time_limit: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
         None, description="stop the solver after this many wall-clock seconds (a failure)"
     )

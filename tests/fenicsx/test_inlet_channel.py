@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from orchestrator.engines.fenicsx.channel2d import ramp
 from orchestrator.errors import InputError, SolverError
 from orchestrator.scene import Scene, load_scene, scene_from_dict, scene_to_dict
 
@@ -21,6 +22,10 @@ from .conftest import SCENES
 POISEUILLE_TOLERANCE = 1e-6
 #: ∫ q ∇·u = 0 holds for q = 1 (in P1): flux in = flux out to the linear solve's round-off
 MASS_TOLERANCE = 1e-10
+#: the thesis's gammaMin = 1e-5 s⁻¹ (Annex A listing), the shear rate below which its η is constant
+THESIS_GAMMA_MIN = 1e-5
+#: I0 of glass beads (PHYSICS.md §3): µ(I) is rate-independent for I ≪ I0
+I0 = 0.279
 
 
 def inlet_scene(name: str, *, geometry: dict[str, Any] | None = None, rheology: dict[str, Any] | None = None,
@@ -85,18 +90,42 @@ def test_mu_i_channel_scene_converges_fast_and_conserves_mass(run_scene) -> None
     assert m["pressure_floor_area_fraction"] == 0.0  # P0 = 1000 Pa: P stays near P0
 
 
-def test_mu_i_outlet_profile_with_inflow_velocity(run_scene) -> None:
-    """Measured trend, which is NOT the thesis's Fig. 4.6 (docs/fenicsx.md): at t_f = 8 s the
-    outlet is already a plug at U_max = 0.25 and 1 m/s (I ≪ I0: rate-independent friction, same
-    dimensionless profile), and inertia (ρU²/P0 = 6 at 2 m/s) keeps it less flat at 2 m/s."""
+def test_fig_4_6_flattening_is_the_gamma_min_crossover(run_scene) -> None:
+    """Fig. 4.6's trend, in its own setting: U_max "suffisamment faible" (Annex A: U_max = 1e-5 m/s)
+    against the thesis's gammaMin = 1e-5 s⁻¹, here δ of the sqrt form (δ* = γ_min H/U_max, H = 1 m).
+    Below γ_min the viscosity is the constant µs P/γ_min (parabola, 1.5); above it the law is
+    plastic (plug). I < 1e-5 and ρU²/P0 < 1e-7: neither the rate dependence of µ(I) nor inertia
+    plays any part, and the flow is quasi-static (one 8 s step gives the 40-step profile to 1e-4)."""
     flatness = {}
-    for u_max in (0.25, 1.0, 2.0):
-        m = run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": u_max})).metrics
+    for u_max in (2e-6, 1e-5, 1e-4):
+        m = run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": u_max},
+                                  regularisation={"delta": THESIS_GAMMA_MIN * 1.0 / u_max},
+                                  time_step=8.0)).metrics
         assert m["converged"] and m["mass_balance_error"] < MASS_TOLERANCE
+        assert m["max_inertial_number"] < 1e-5 and m["inertia_number"] < 1e-7
         flatness[u_max] = m["outlet_peak_to_mean"]
+    assert flatness[2e-6] > 1.4                      # nearly the Newtonian parabola
+    assert flatness[2e-6] - flatness[1e-5] > 0.1     # measured 1.443 → 1.198 → 1.080
+    assert flatness[1e-5] - flatness[1e-4] > 0.05
+    assert flatness[1e-4] < 1.1                      # a plug
+
+
+def test_mu_i_plug_unflattens_as_the_inertial_number_grows(run_scene) -> None:
+    """With δ far below the shear rates (δ* = 1e-2), the outlet is a plug. While I ≪ I0 the friction
+    is rate-independent and the dimensionless problem does not change with U_max (0.25 and 1 m/s
+    agree); at 2 m/s I reaches ≈ 0.1, µ(I) at the walls exceeds µs, the plug narrows and the
+    profile is LESS flat (inertia, ρU²/P0 = 6, adds only 0.003 of the 0.014: docs/fenicsx.md).
+    The opposite of Fig. 4.6, whose flattening is the γ_min crossover (test above)."""
+    runs = {u_max: run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": u_max})).metrics
+            for u_max in (0.25, 1.0, 2.0)}
+    for m in runs.values():
+        assert m["converged"] and m["mass_balance_error"] < MASS_TOLERANCE
+    flatness = {u: m["outlet_peak_to_mean"] for u, m in runs.items()}
     assert flatness[0.25] == pytest.approx(flatness[1.0], abs=2e-3)
     assert flatness[2.0] > flatness[1.0] + 1e-2
     assert all(1.0 < f < 1.1 for f in flatness.values())
+    inertial = [runs[u]["max_inertial_number"] for u in (0.25, 1.0, 2.0)]
+    assert inertial == sorted(inertial) and inertial[-1] < I0
 
 
 def test_thesis_divergence_runs_and_differs_from_full(run_scene) -> None:
@@ -113,21 +142,25 @@ def test_thesis_divergence_runs_and_differs_from_full(run_scene) -> None:
     assert thesis.metrics["outlet_peak_to_mean"] > full.metrics["outlet_peak_to_mean"] + 0.1
 
 
-def test_pressure_floor_active_stays_finite_and_converges(run_scene) -> None:
-    """The floor P* ≥ floor is what keeps I = c|γ̇|/sqrt(P*) finite as P → 0. Here P* dips to
-    ≈ 0.93 at the inlet corners whatever P0 (the friction scales with P0), and cases with
-    ρU²/P0 ≳ 5 that would drive P* to 0 do not converge from rest (docs/fenicsx.md), so the floor
-    is raised above the dip to make it active on part of the domain."""
-    result = run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": 0.25},
-                                   pressure_floor=0.95, duration=2.0))
+def test_pressure_going_to_zero_is_held_by_the_floor(run_scene) -> None:
+    """ρU²/P0 = 54 (U_max = 6 m/s): forming the plug lowers the momentum flux, which costs more
+    pressure than the friction builds, so the solved P0 + p falls below zero over part of the
+    channel; there P* = floor (1e-3), µ(I)P* → 0 and I stays finite. From rest this case needs the
+    inflow ramp (10 steps): switched on at once, or ramped over 5 steps, step 1 does not converge."""
+    result = run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": 6.0},
+                                   time_step=0.05, duration=1.0, inflow_ramp_time=0.5))
     m = result.metrics
-    assert m["converged"] and m["min_pressure"] < 0.95
-    assert 0.0 < m["pressure_floor_area_fraction"] < 0.5
+    assert m["converged"] and m["inertia_number"] == pytest.approx(54.0)
+    assert m["min_pressure"] < 0.0 < m["pressure_floor"] == 1e-3
+    assert 0.1 < m["pressure_floor_area_fraction"] < 0.6        # measured 0.32
+    assert 1.0 < m["max_inertial_number"] < 1e2                  # measured 3.2: large, but finite
+    assert m["mass_balance_error"] < MASS_TOLERANCE
     assert np.all(np.isfinite(outlet_profile(result)["u"]))
 
 
 def test_newton_divergence_is_a_solver_error_with_history(run_scene, tmp_path) -> None:
-    """ρU²/P0 = 24 from rest: the first step's line search fails; nothing is written."""
+    """ρU²/P0 = 24 from rest, switched on at once: the first step's line search fails; nothing is
+    written."""
     with pytest.raises(SolverError, match="time step 1/") as info:
         run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": 4.0}, duration=0.4))
     assert "|F|" in info.value.log_tail
@@ -138,10 +171,16 @@ def test_newton_divergence_is_a_solver_error_with_history(run_scene, tmp_path) -
 @pytest.mark.parametrize("override, message", [
     ({"time_step": None}, "time_step"),
     ({"element_degree": 1}, "Taylor–Hood"),
+    ({"inflow_ramp_time": 100.0}, "inflow_ramp_time"),
 ])
 def test_bad_inlet_input_refused(run_scene, override, message) -> None:
     with pytest.raises(InputError, match=message):
         run_scene(inlet_scene("channel_newtonian_fenicsx", **override))
+
+
+def test_inflow_ramp_is_smooth_from_zero_to_one() -> None:
+    assert [ramp(t, 2.0) for t in (0.0, 1.0, 2.0, 3.0)] == pytest.approx([0.0, 0.5, 1.0, 1.0])
+    assert ramp(0.0, 0.0) == 1.0  # no ramp: full inflow from the first step
 
 
 @pytest.mark.mpi

@@ -8,13 +8,15 @@ Dimensionless (see :func:`orchestrator.engines.fenicsx.setup.channel_2d`): x*, y
 * outlet x* = L*: -p n + η ∂u/∂n = 0 (the thesis's traction-free condition, natural in both
   stress forms of :func:`forms.stokes_like_2d`).
 
-The flow starts from rest, the inflow switched on at t = 0. Each time step is one backward-Euler
-step ρ*(u - u_old)/dt + ρ* u·∇u = ∇·(-pI + τ) (inertia only if ρ* > 0), solved by Newton.
+The flow starts from rest; the inflow is switched on at t = 0 or, with a ramp time T, rises as
+(1 - cos(πt/T))/2 (:func:`ramp`). Each time step is one backward-Euler step
+ρ*(u - u_old)/dt + ρ* u·∇u = ∇·(-pI + τ) (inertia only if ρ* > 0), solved by Newton.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -51,6 +53,7 @@ class Channel2D:
     density: float               # ρ* = φρs U²/P0; 0 without 'inertia'
     dt: float                    # time step in units of H/U
     steps: int
+    ramp_time: float             # inflow ramp T in units of H/U (0: switched on at t = 0)
     output_every: int            # fields every this many steps (and at the last)
     regularisation: str
     target: float                # δ (or γ_min, 1/η_max) of the time steps
@@ -78,6 +81,7 @@ class Channel2DResult:
     dofs: int
     min_pressure: float          # min of p* + 1 over the pressure dofs (before the floor)
     floor_fraction: float        # area fraction where p* + 1 < floor
+    max_inertial_number: Optional[float]  # max of I over the P1 nodes (µ(I) only)
 
 
 @dataclass
@@ -90,6 +94,8 @@ class _Fields:
     outputs: dict[str, Any]      # UFL expressions written as fields
     flux: tuple[Any, Any]        # (inlet, outlet) flux forms
     floor_area: Any              # form: area where the floor is active
+    inflow: Any                  # the inlet Dirichlet data, rescaled by the ramp every step
+    inflow_full: np.ndarray      # its values at the full inflow
 
 
 def parabola(y: np.ndarray) -> np.ndarray:
@@ -102,6 +108,16 @@ def inflow_profile(x: np.ndarray) -> np.ndarray:
     return np.vstack((parabola(x[1]), np.zeros_like(x[1])))
 
 
+def ramp(t: float, ramp_time: float) -> float:
+    """Inflow factor (1 - cos(πt/T))/2 for t < T, then 1 (t and T in the same unit).
+
+    Zero slope at both ends: the impulsive start (T = 0) puts a pressure of order ρ*L*/Δt* on the
+    first step, which is what makes fast, inertial cases fail from rest (docs/fenicsx.md)."""
+    if t >= ramp_time:
+        return 1.0
+    return 0.5 * (1.0 - math.cos(math.pi * t / ramp_time))
+
+
 def _facet_tags(mesh: Any, length: float) -> Any:
     fdim = mesh.topology.dim - 1
     inlet = dolfinx.mesh.locate_entities_boundary(mesh, fdim, lambda x: np.isclose(x[0], 0.0))
@@ -112,8 +128,9 @@ def _facet_tags(mesh: Any, length: float) -> Any:
     return dolfinx.mesh.meshtags(mesh, fdim, facets[order].astype(np.int32), values[order])
 
 
-def _velocity_bcs(W: Any, tags: Any) -> list[Any]:
-    """Parabolic inflow on x = 0, no slip on y = 0 and y = 1 (the corners are 0 in both)."""
+def _velocity_bcs(W: Any, tags: Any) -> tuple[list[Any], Any]:
+    """Parabolic inflow on x = 0, no slip on y = 0 and y = 1 (the corners are 0 in both).
+    Returns the conditions and the inflow function (the ramp rescales it)."""
     mesh = W.mesh
     fdim = mesh.topology.dim - 1
     V, _ = W.sub(0).collapse()
@@ -122,8 +139,9 @@ def _velocity_bcs(W: Any, tags: Any) -> list[Any]:
     wall = dolfinx.fem.Function(V)  # zero
     walls = dolfinx.mesh.locate_entities_boundary(
         mesh, fdim, lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], 1.0))
-    return [dolfinx.fem.dirichletbc(g, dolfinx.fem.locate_dofs_topological((W.sub(0), V), fdim, facets), W.sub(0))
-            for g, facets in ((inflow, tags.find(INLET)), (wall, walls))]
+    bcs = [dolfinx.fem.dirichletbc(g, dolfinx.fem.locate_dofs_topological((W.sub(0), V), fdim, facets), W.sub(0))
+           for g, facets in ((inflow, tags.find(INLET)), (wall, walls))]
+    return bcs, inflow
 
 
 def _build(setup: Channel2D, comm: MPI.Comm) -> _Fields:
@@ -154,14 +172,23 @@ def _build(setup: Channel2D, comm: MPI.Comm) -> _Fields:
     if setup.density > 0.0:
         F += forms.inertia_2d(u, u_old, v, density=setup.density,
                               dt=dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.dt)), dx=dx)
-    problem = NonlinearProblem(w=w, residual=F, jacobian=ufl.derivative(F, w), bcs=_velocity_bcs(W, tags))
+    bcs, inflow = _velocity_bcs(W, tags)
+    problem = NonlinearProblem(w=w, residual=F, jacobian=ufl.derivative(F, w), bcs=bcs)
     flux = tuple(dolfinx.fem.form(ufl.inner(u, n) * ds(tag)) for tag in (INLET, OUTLET))
     floor_area = dolfinx.fem.form(ufl.conditional(ufl.lt(p + 1.0, setup.pressure_floor), 1.0, 0.0) * dx)
-    return _Fields(problem, w_old, eps_reg, outputs, flux, floor_area)
+    return _Fields(problem, w_old, eps_reg, outputs, flux, floor_area, inflow, inflow.x.array.copy())
 
 
 def _sum(form: Any, comm: MPI.Comm) -> float:
     return float(comm.allreduce(dolfinx.fem.assemble_scalar(form), op=MPI.SUM))
+
+
+def _max_over_nodes(expr: Any, mesh: Any, comm: MPI.Comm) -> float:
+    """max of a scalar UFL expression over the P1 nodes (as written to the fields)."""
+    nodal = dolfinx.fem.Function(compat.function_space(mesh, ("Lagrange", 1, ())))
+    nodal.interpolate(compat.expression(expr, nodal.function_space))
+    owned = nodal.function_space.dofmap.index_map.size_local
+    return float(comm.allreduce(np.max(nodal.x.array[:owned]), op=MPI.MAX))
 
 
 def _profile(velocity: Any, x: float, y: np.ndarray, comm: MPI.Comm) -> np.ndarray:
@@ -203,6 +230,15 @@ def solve(setup: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
     writer = FieldWriter(fields_path, w.function_space.mesh, fields.outputs) if fields_path else None
     with writer or contextlib.nullcontext():
         for step in range(1, setup.steps + 1):
+            fields.inflow.x.array[:] = ramp(step * setup.dt, setup.ramp_time) * fields.inflow_full
+            if setup.ramp_time > 0.0:
+                # While the inflow ramps, start Newton from a state that meets this step's inflow:
+                # otherwise the lifted residual F(w) - J(w)(g - w) the solver assembles is not F(w),
+                # its Newton direction is no descent direction for ‖F‖ and the line search fails at
+                # once (measured at ρ* = 96). After an impulsive start the lifted state (inflow on
+                # the inlet nodes, rest inside) is the worse guess: Newton crawls (docs/fenicsx.md).
+                compat.set_dirichlet_values(compat.petsc_vector(w), fields.problem.bcs)
+                w.x.scatter_forward()
             try:
                 history = _step(fields, setup, first=step == 1)
             except SolverError as exc:
@@ -228,15 +264,16 @@ def solve(setup: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
         history=ContinuationResult(records, history.reached, history.f_ref), steps=setup.steps,
         dofs=int(space.dofmap.index_map.size_global * space.dofmap.index_map_bs),
         min_pressure=float(comm.allreduce(np.min(pressure.x.array[:owned]) + 1.0, op=MPI.MIN)),
-        floor_fraction=_sum(fields.floor_area, comm) / setup.length)
+        floor_fraction=_sum(fields.floor_area, comm) / setup.length,
+        max_inertial_number=None if setup.mu is None else _max_over_nodes(fields.outputs["I"], space.mesh, comm))
 
 
 # ----------------------------------------------------------------------------- diagnostics
 def peak_to_mean(y: np.ndarray, u: np.ndarray) -> float:
     """max u / mean u across the channel: 1.5 for the parabola, → 1 for a plug (Fig. 4.6)."""
-    return float(np.max(u) / np.trapz(u, y))
+    return float(np.max(u) / compat.trapezoid(u, y))
 
 
 def plug_fraction(y: np.ndarray, u: np.ndarray, within: float = 0.05) -> float:
     """Fraction of the width where u is within ``within`` of its maximum (0.22 for the parabola)."""
-    return float(np.trapz((u >= (1.0 - within) * np.max(u)).astype(float), y))
+    return compat.trapezoid((u >= (1.0 - within) * np.max(u)).astype(float), y)

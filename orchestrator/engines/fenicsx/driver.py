@@ -160,6 +160,7 @@ def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any
         "outlet_plug_fraction": channel2d.plug_fraction(result.y, result.u_outlet),
         "min_pressure": result.min_pressure, "pressure_floor": problem.pressure_floor,
         "pressure_floor_area_fraction": result.floor_fraction,
+        "inflow_ramp_time": problem.ramp_time * problem.time_scale,
         **solver_metrics(result.history, wall, comm),
     }
     poiseuille = channel2d.parabola(result.y)
@@ -173,7 +174,7 @@ def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any
                        probe_x=result.probe_x)
     else:
         metrics.update(regularisation=problem.regularisation, delta=problem.target,
-                       inertial_number_coefficient=problem.mu.c)
+                       inertial_number_coefficient=problem.mu.c, max_inertial_number=result.max_inertial_number)
     if comm.rank == 0 and scene.wants(Output.PROFILE):
         run.write_table("profile", pd.DataFrame({"y": result.y, "u": result.u_outlet}), folder=None)
         run.save_figure("profile", profile_figure(

@@ -106,6 +106,9 @@ def channel_2d(scene: Scene) -> Channel2D:
     if num.time_step > num.duration:
         raise InputError(f"numerics.time_step = {num.time_step:g} s: must not exceed "
                          f"numerics.duration = {num.duration:g} s")
+    if num.inflow_ramp_time > num.duration:
+        raise InputError(f"numerics.inflow_ramp_time = {num.inflow_ramp_time:g} s: must not exceed "
+                         f"numerics.duration = {num.duration:g} s (the full inflow would never be reached)")
     if num.element_degree < 2:
         raise InputError("numerics.element_degree = 1: Taylor–Hood needs velocity degree >= 2 (P1-P0 "
                          "and P1-P1 are not inf-sup stable)")
@@ -125,6 +128,7 @@ def channel_2d(scene: Scene) -> Channel2D:
         mu=None if newtonian else MuI(rheo.mu_s, rheo.mu_2, rheo.I0,
                                       u_max * mat.diameter / (height * math.sqrt(geo.pressure / mat.density))),
         density=density, dt=num.duration / steps / time_scale, steps=steps,
+        ramp_time=num.inflow_ramp_time / time_scale,
         output_every=max(1, round(interval / (num.duration / steps))),
         regularisation=kind, target=target, start=start,
         factor=num.regularisation.continuation_factor, rtol=num.newton_rtol,

@@ -11,6 +11,7 @@ import platform
 import resource
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -62,11 +63,12 @@ def execute(
     run.path.mkdir(parents=True, exist_ok=True)
     run.metrics_path.unlink(missing_ok=True)  # metrics of an older attempt must not look current
     run.write_scene()
+    # probing the solvers' versions runs two subprocesses: overlap it with the run itself
+    versions = ThreadPoolExecutor(max_workers=1).submit(manifest_versions)
     manifest: dict[str, Any] = {
         "scene_hash": run.hash,
         "scene_name": scene.name,
         "engine": scene.engine,
-        "versions": manifest_versions(),
         "host": platform.node(),
         "platform": platform.platform(),
         "np": options.np,
@@ -78,6 +80,7 @@ def execute(
 
     def finish(status: str, error: Optional[str] = None) -> None:
         manifest.update(
+            versions=versions.result(),
             status=status,
             end_time=utc_now(),
             wall_seconds=round(time.perf_counter() - wall0, 3),

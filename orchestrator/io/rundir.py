@@ -19,12 +19,13 @@ from __future__ import annotations
 import datetime as _dt
 import json
 from pathlib import Path
-from typing import Any, Optional
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any, Optional
 
 from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
 from orchestrator.scene import Scene, run_directory_name, scene_hash, scene_to_toml
+
+if TYPE_CHECKING:  # pandas is imported by whoever builds a frame; a run's start-up need not pay it
+    import pandas as pd
 
 STATUS_RUNNING = "running"
 STATUS_OK = "ok"
@@ -85,7 +86,7 @@ class RunDirectory:
     def write_metrics(self, metrics: dict[str, Any]) -> Path:
         return atomic_write_json(self.metrics_path, metrics)
 
-    def write_table(self, name: str, frame: pd.DataFrame, folder: Optional[str] = "tables") -> Path:
+    def write_table(self, name: str, frame: "pd.DataFrame", folder: Optional[str] = "tables") -> Path:
         """Write ``frame`` as ``<folder>/<name>.csv`` (full float precision)."""
         target = (self.subdir(folder) if folder else self.path) / f"{name}.csv"
         text = frame.to_csv(index=False, float_format="%.17g")

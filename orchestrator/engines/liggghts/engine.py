@@ -7,43 +7,29 @@ LIGGGHTS's log file; ``tables/`` and ``figures/`` the analysis.
 
 from __future__ import annotations
 
+import importlib
 import math
-import re
 import shutil
+import threading
 from pathlib import Path
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
-import numpy as np
-import pandas as pd
-
-from orchestrator.analysis import figures
-from orchestrator.analysis.collision import measure_collision
-from orchestrator.analysis.discharge import block_average_rate, steady_window
-from orchestrator.analysis.overlaps import grain_overlaps
-from orchestrator.analysis.packing import slab_packing_fraction, time_average
-from orchestrator.analysis.profiles import ProfileAccumulator, fit_b_of_z, peak_position
 from orchestrator.engines.base import RunOptions
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import FILL_PACKING, PACKING_SLAB, Deck, build_deck
-from orchestrator.engines.liggghts.runner import RunOutcome, liggghts_command, run_liggghts
-from orchestrator.errors import InputError, SolverError
-from orchestrator.io.dump import iter_dump, snapshot_to_vtk
+from orchestrator.engines.liggghts.deck import FILL_PACKING, Deck, build_deck
+from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
+from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
-from orchestrator.scene.derived import dem_contact, derived_summary
-from orchestrator.theory.silo import beverloo_flow_rate, hydraulic_diameter
+from orchestrator.scene.derived import derived_summary
+
+#: the analysis stack, imported while LIGGGHTS runs (about 1 s of imports off the critical path)
+RESULTS_MODULE = "orchestrator.engines.liggghts.results"
 
 #: LIGGGHTS refuses softer Hertz materials (SI units; see gran_model_hertz).
 HERTZ_MIN_YOUNGS_MODULUS = 5e6
 #: Densest packing a pour can reach in the box (above it the grains do not fit).
 MAX_FILL_PACKING = 0.55
-#: Default heights of the velocity profiles above the orifice [grain diameters].
-PROFILE_HEIGHTS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
-#: Q(t) in the figure is shown over windows of this many seconds.
-RATE_FIGURE_WINDOW = 0.01
-
-_FILLED = re.compile(r"grainflow: filled (\d+) grains")
-_OPENED = re.compile(r"grainflow: opened at t = (\S+) s")
 
 
 class LiggghtsEngine:
@@ -107,6 +93,8 @@ class LiggghtsEngine:
         np_ = 1 if isinstance(scene.geometry, CollisionGeometry) else options.np  # two grains: one rank
         deck, _ = self._write(scene, run.work, np_)
         limit = options.wall_time_limit or scene.numerics.wall_time_limit
+        warm_up = threading.Thread(target=importlib.import_module, args=(RESULTS_MODULE,), daemon=True)
+        warm_up.start()  # LIGGGHTS runs on its own core(s); the other one loads pandas/matplotlib
         try:
             outcome = run_liggghts(
                 run.work / "in.liggghts", run.work, np_, deck.meta["simulated_time"], options.progress,
@@ -124,197 +112,10 @@ class LiggghtsEngine:
             "liggghts_warnings": outcome.warnings,
             "contact": derived_summary(scene),
         }
+        warm_up.join()
+        results = importlib.import_module(RESULTS_MODULE)
         if isinstance(scene.geometry, CollisionGeometry):
-            metrics.update(analyse_collision(scene, run))
+            metrics.update(results.analyse_collision(scene, run))
         else:
-            metrics.update(analyse_silo(scene, run, deck, outcome))
+            metrics.update(results.analyse_silo(scene, run, deck, outcome))
         return metrics
-
-
-# ---------------------------------------------------------------------------------- analysis
-def analyse_collision(scene: Scene, run: RunDirectory) -> dict[str, Any]:
-    """e_n and t_c measured from ``work/collision.txt`` against the requested values."""
-    geo = scene.geometry
-    assert isinstance(geo, CollisionGeometry)
-    data = np.loadtxt(run.work / "collision.txt", comments="#", ndmin=2)
-    contact = dem_contact(scene)
-    d = scene.material.diameter
-    if geo.target == "wall":
-        t, separation, velocity = data[:, 0], data[:, 1], data[:, 2]
-        distance, pair = d / 2, contact.grain_wall
-        table = pd.DataFrame({"t": t, "z1": data[:, 1], "vz1": data[:, 2]})
-    else:
-        t, separation, velocity = data[:, 0], data[:, 2] - data[:, 1], data[:, 4] - data[:, 3]
-        distance, pair = d, contact.grain_grain
-        table = pd.DataFrame({"t": t, "z1": data[:, 1], "z2": data[:, 2], "vz1": data[:, 3], "vz2": data[:, 4]})
-    run.write_table("collision_trajectory", table)
-    try:
-        m = measure_collision(t, separation, distance, velocity)
-    except ValueError as exc:  # e.g. a time step so large that the grains jump through each other
-        raise SolverError(f"collision not resolved by the trajectory ({exc}); dt/t_c = "
-                          f"{contact.time_step / pair.contact_time:.3g}") from None
-    return {
-        "target": geo.target,
-        "restitution_requested": pair.restitution,
-        "restitution_measured": m.restitution,
-        "restitution_relative_error": m.restitution / pair.restitution - 1.0,
-        "contact_time_requested": pair.contact_time,
-        "contact_time_measured": m.contact_time,
-        "contact_time_relative_error": m.contact_time / pair.contact_time - 1.0,
-        "impact_velocity": -m.velocity_in,
-        "time_step": contact.time_step,
-        "dt_over_tc": contact.time_step / pair.contact_time,
-    }
-
-
-def _marker(pattern: re.Pattern[str], screen: str, what: str) -> str:
-    found = pattern.search(screen)
-    if found is None:
-        raise SolverError(f"LIGGGHTS output has no '{what}' line: the deck did not run to that point",
-                          screen[-4000:])
-    return found.group(1)
-
-
-def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcome) -> dict[str, Any]:
-    """Discharge rate, steady window, N range, orifice packing, v_z profiles and b(z)."""
-    geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
-    d = scene.material.diameter
-    n_target = deck.meta["n_grains"]
-    poured = int(_marker(_FILLED, outcome.screen, "grainflow: filled"))
-    if poured < n_target:
-        raise SolverError(f"only {poured} of {n_target} grains could be poured into the box "
-                          f"(in {deck.meta['levels']['fill_top']:g} m of height)", outcome.screen[-4000:])
-    t_open = float(_marker(_OPENED, outcome.screen, "grainflow: opened"))
-    dt = deck.meta["time_step"]
-    metrics: dict[str, Any] = {
-        "grains_poured": poured,
-        "open_time_s": t_open,
-        "time_step": dt,
-        "particle_steps_per_second": poured * outcome_steps(outcome) / outcome.wall_seconds,
-    }
-    window: Optional[tuple[float, float]] = None
-    if scene.wants(Output.FLOW_RATE):
-        window_metrics, window = _flow_metrics(run, t_open)
-        metrics.update(window_metrics)
-    if deck.meta["dump_columns"]:
-        metrics.update(_particle_metrics(scene, run, deck, t_open, window))
-    q_beverloo = float(beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), d, 0.58, 1.4,
-                                          metrics.get("orifice_packing_fraction") or FILL_PACKING,
-                                          g=scene.gravity))
-    metrics["flow_rate_beverloo_literature"] = q_beverloo  # C = 0.58, k = 1.4: a yardstick, not a fit
-    return metrics
-
-
-def outcome_steps(outcome: RunOutcome) -> int:
-    """Timesteps run, from the last 'Loop time ... for N steps' lines of the screen."""
-    return sum(int(n) for n in re.findall(r"Loop time of \S+ on \d+ procs for (\d+) steps", outcome.screen))
-
-
-def _flow_metrics(run: RunDirectory, t_open: float) -> tuple[dict[str, Any], tuple[float, float]]:
-    """Q and its CI in the automatic steady window, N range, from ``work/flow.txt``."""
-    data = np.loadtxt(run.work / "flow.txt", comments="#", ndmin=2)
-    flow = pd.DataFrame(data, columns=["time", "count", "mass", "atoms", "inside"])
-    flow["t"] = flow["time"] - t_open
-    run.write_table("flow", flow)
-    t, count = flow["t"].to_numpy(), flow["count"].to_numpy()
-    window = steady_window(t, count)
-    rate = block_average_rate(t, count, window.start, window.end)
-    mass_rate = block_average_rate(t, flow["mass"].to_numpy(), window.start, window.end)
-    run.write_table("flow_rate_blocks", pd.DataFrame({"block": range(len(rate.block_rates)),
-                                                      "rate_grains_per_s": rate.block_rates}))
-    steady = (t >= window.start) & (t <= window.end)
-    fig = figures.discharge_figure(t, count, window, rate.mean, rate.ci95, RATE_FIGURE_WINDOW)
-    run.save_figure("discharge", fig)
-    fig = figures.series_figure(t, flow["atoms"].to_numpy(), "grains in the simulation", "recycling keeps N")
-    run.save_figure("n_grains", fig)
-    metrics = {
-        "flow_rate_grains_per_s": rate.mean,
-        "flow_rate_ci95": rate.ci95,
-        "flow_rate_kg_per_s": mass_rate.mean,
-        "flow_rate_kg_per_s_ci95": mass_rate.ci95,
-        "flow_rate_block_length_s": rate.block_length,
-        "steady_window_s": [window.start, window.end],
-        "steady_window_criterion": window.criterion,
-        "grains_discharged": int(count[-1]),
-        "n_grains_min": int(flow["atoms"][steady].min()),
-        "n_grains_max": int(flow["atoms"][steady].max()),
-        "n_grains_in_silo_min": int(flow["inside"][steady].min()),
-        "n_grains_in_silo_max": int(flow["inside"][steady].max()),
-    }
-    return metrics, (window.start, window.end)
-
-
-def _profile_heights(geo: SiloGeometry, d: float, fill: float) -> np.ndarray:
-    heights = np.array([h * d for h in PROFILE_HEIGHTS if h * d < fill - 2 * d])
-    return heights if heights.size else np.array([d])
-
-
-def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float,
-                      window: Optional[tuple[float, float]]) -> dict[str, Any]:
-    """One streaming pass over the dump: φ above the orifice, v_z profiles, VTK files."""
-    geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
-    d = scene.material.diameter
-    dt = deck.meta["time_step"]
-    x0, x1, y0, y1 = geom.orifice_bounds(geo)
-    cx = geo.center[0]
-    heights = _profile_heights(geo, d, deck.meta["levels"]["expected_fill"])
-    acc = ProfileAccumulator(heights, np.arange(0.0, geo.width_x + 1e-12, d / 4), band=d, kernel=d / 2)
-    packing_t, packing_phi = [], []
-    overlap_mean, overlap_max = [], []
-    vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
-    if vtk_dir:
-        vtk_dir.mkdir(exist_ok=True)
-    dump = run.work / "dump.grains"
-    snapshots = 0
-    for snap in iter_dump(dump) if dump.exists() else ():
-        t = snap.timestep * dt - t_open
-        snapshots += 1
-        if vtk_dir:
-            snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
-        if window is not None and not (window[0] <= t <= window[1]):
-            continue
-        if "radius" in snap.columns:  # is the stiffness stiff enough? (mean overlap < 0.5 % d)
-            overlaps = grain_overlaps(snap.column("x"), snap.column("y"), snap.column("z"), snap.column("radius"))
-            overlap_mean.append(overlaps.mean)
-            overlap_max.append(overlaps.max)
-        if scene.wants(Output.ORIFICE_PACKING):
-            packing_t.append(t)
-            packing_phi.append(slab_packing_fraction(snap.column("x"), snap.column("y"), snap.column("z"),
-                                                     snap.column("radius"), (x0, x1, y0, y1), 0.0, PACKING_SLAB * d))
-        if scene.wants(Output.VELOCITY_PROFILES):
-            mass = snap.column("radius") ** 3 if "radius" in snap.columns else 1.0
-            acc.add(snap.column("x"), snap.column("z"), snap.column("vz"), mass)
-    metrics: dict[str, Any] = {"snapshots": snapshots}
-    if overlap_mean:
-        metrics.update(mean_overlap_over_d=float(np.mean(overlap_mean)) / d,
-                       max_overlap_over_d=float(np.max(overlap_max)) / d)
-    if scene.wants(Output.ORIFICE_PACKING):
-        phi, sem, n = time_average(packing_phi)
-        run.write_table("orifice_packing", pd.DataFrame({"t": packing_t, "phi": packing_phi}))
-        if n:
-            fig = figures.series_figure(np.array(packing_t), np.array(packing_phi), "φ above the orifice",
-                                        f"slab 0 < z < {PACKING_SLAB:g} d over the orifice")
-            run.save_figure("orifice_packing", fig)
-        metrics.update(orifice_packing_fraction=phi, orifice_packing_sem=sem, orifice_packing_samples=n)
-    if scene.wants(Output.VELOCITY_PROFILES) and acc.snapshots:
-        profiles = acc.profiles()
-        fit = fit_b_of_z(heights, acc.x_grid, profiles, cx)
-        rows = [{"z": z, "x": x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(acc.x_grid, row)]
-        run.write_table("velocity_profiles", pd.DataFrame(rows))
-        run.write_table("kinematic_b", pd.DataFrame({"z": heights, "b": fit.b, "b_stderr": fit.b_stderr,
-                                                     "flux_per_depth": fit.flux}))
-        for name, fig in (("velocity_profiles", figures.profiles_figure(acc.x_grid, profiles, fit, cx, d)),
-                          ("kinematic_b", figures.b_figure(fit, d))):
-            run.save_figure(name, fig)
-        finite = np.isfinite(fit.b)
-        metrics.update(
-            profile_heights_m=heights.tolist(),
-            profile_peak_offset_m=[peak_position(acc.x_grid, row) - cx for row in profiles],
-            profile_peak_vz_m_per_s=[float(np.nanmin(row)) for row in profiles],
-            kinematic_b_m=[float(b) if np.isfinite(b) else None for b in fit.b],
-            kinematic_b_mean_m=float(np.mean(fit.b[finite])) if finite.any() else None,
-            profile_snapshots=acc.snapshots,
-        )
-    return metrics

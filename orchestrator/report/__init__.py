@@ -161,7 +161,7 @@ def build_report(run_dirs: list[str | Path], out: str | Path) -> Path:
             + "".join(images)
         )
     page = _PAGE.format(
-        table=table.to_html(index=False, float_format=lambda v: f"{v:.6g}", border=0),
+        table=table.to_html(index=False, float_format=lambda v: f"{v:.6g}", border=0, na_rep=""),
         comparison="".join(f'<img src="{c}">' for c in comparison) or "<p>(nothing to overlay)</p>",
         runs="".join(sections),
     )

@@ -9,7 +9,6 @@ import platform
 import re
 import shutil
 import subprocess
-import sys
 from dataclasses import asdict, dataclass, field
 from typing import Optional
 
@@ -139,8 +138,3 @@ def detect() -> Environment:
         host=platform.node(),
         components=components,
     )
-
-
-def python_executable() -> str:
-    """The interpreter running grainflow (MPI ranks of the FEM engine reuse it)."""
-    return sys.executable

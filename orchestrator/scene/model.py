@@ -54,7 +54,6 @@ def _bounded(
     return Annotated[float, AfterValidator(check), AllowedRange(text)]
 
 
-Positive = _bounded(0.0, None, lo_open=True)
 Length = _bounded(0.0, None, lo_open=True, unit="m")
 NonNegative = _bounded(0.0, None)
 FrictionCoefficient = _bounded(0.0, 10.0)
@@ -408,11 +407,6 @@ def _channel_problems(geo: ChannelGeometry, scene: Scene) -> list[str]:
     if scene.rheology.model == "newtonian" and scene.rheology.viscosity is None:
         problems.append("rheology.viscosity: required by model = 'newtonian' (Pa s)")
     return problems
-
-
-def scene_field_names(model: type[BaseModel]) -> list[str]:
-    """The keys a section accepts, for 'unknown key' messages."""
-    return list(model.model_fields)
 
 
 def geometry_models() -> dict[str, type[BaseModel]]:

@@ -310,6 +310,7 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
         "discharge_time": ctx["discharge_steps"] * dt,
         "chunk_steps": ctx["chunk_steps"],
         "dump_columns": ctx["dump_columns"],
+        "dump_every": ctx["dump_every"],
         "levels": ctx["levels"].__dict__,
         "processors": ctx["processors"],
     }

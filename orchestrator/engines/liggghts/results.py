@@ -6,6 +6,7 @@ functions) is imported in the background while LIGGGHTS runs, not after it.
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Optional
 
@@ -32,6 +33,8 @@ from orchestrator.theory.silo import beverloo_flow_rate, hydraulic_diameter
 PROFILE_HEIGHTS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
 #: Q(t) in the figure is shown over windows of this many seconds.
 RATE_FIGURE_WINDOW = 0.01
+#: Overlap statistics are sampled on at most this many steady snapshots.
+OVERLAP_SNAPSHOTS = 50
 
 _FILLED = re.compile(r"grainflow: filled (\d+) grains")
 _OPENED = re.compile(r"grainflow: opened at t = (\S+) s")
@@ -155,6 +158,14 @@ def _profile_heights(geo: SiloGeometry, d: float, fill: float) -> np.ndarray:
     return heights if heights.size else np.array([d])
 
 
+def _overlap_stride(deck: Deck, window: Optional[tuple[float, float]]) -> int:
+    """Every how many steady snapshots to measure overlaps, for at most OVERLAP_SNAPSHOTS of them."""
+    if window is None:
+        return 1
+    expected = (window[1] - window[0]) / (deck.meta["dump_every"] * deck.meta["time_step"])
+    return max(1, math.ceil(expected / OVERLAP_SNAPSHOTS))
+
+
 def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float,
                       window: Optional[tuple[float, float]]) -> dict[str, Any]:
     """One streaming pass over the dump: φ above the orifice, v_z profiles, VTK files."""
@@ -172,7 +183,8 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
     dump = run.work / "dump.grains"
-    snapshots = 0
+    snapshots = steady = 0
+    overlap_stride = _overlap_stride(deck, window)
     for snap in iter_dump(dump) if dump.exists() else ():
         t = snap.timestep * dt - t_open
         snapshots += 1
@@ -180,7 +192,10 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
             snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
         if window is not None and not (window[0] <= t <= window[1]):
             continue
-        if "radius" in snap.columns:  # is the stiffness stiff enough? (mean overlap < 0.5 % d)
+        steady += 1
+        # is the stiffness stiff enough? (mean overlap < 0.5 % d) A neighbour search per snapshot
+        # is the costliest step here; a bounded sample of the steady snapshots answers it.
+        if "radius" in snap.columns and (steady - 1) % overlap_stride == 0:
             overlaps = grain_overlaps(snap.column("x"), snap.column("y"), snap.column("z"), snap.column("radius"))
             overlap_mean.append(overlaps.mean)
             overlap_max.append(overlaps.max)
@@ -194,7 +209,8 @@ def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float
     metrics: dict[str, Any] = {"snapshots": snapshots}
     if overlap_mean:
         metrics.update(mean_overlap_over_d=float(np.mean(overlap_mean)) / d,
-                       max_overlap_over_d=float(np.max(overlap_max)) / d)
+                       max_overlap_over_d=float(np.max(overlap_max)) / d,
+                       overlap_snapshots=len(overlap_mean))
     if scene.wants(Output.ORIFICE_PACKING):
         phi, sem, n = time_average(packing_phi)
         run.write_table("orifice_packing", pd.DataFrame({"t": packing_t, "phi": packing_phi}))

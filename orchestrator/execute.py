@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
-from orchestrator.engines import RunOptions, get_engine
+from orchestrator.engines import Engine, RunOptions, get_engine
 from orchestrator.environment import manifest_versions
 from orchestrator.errors import GrainflowError, SolverError
 from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, STATUS_RUNNING, RunDirectory, utc_now
@@ -49,12 +49,15 @@ def execute(
     results_root: str | Path = DEFAULT_RESULTS_ROOT,
     options: RunOptions = RunOptions(),
     force: bool = False,
+    engine: Optional[Engine] = None,
 ) -> RunResult:
     """Run ``scene`` into ``results_root/<name>-<hash>``; reuse a complete earlier run unless ``force``.
 
+    ``engine`` defaults to the one the scene names (an explicit one is for embedding and tests).
+
     Raises the engine's :class:`~orchestrator.errors.GrainflowError` after recording it.
     """
-    engine = get_engine(scene.engine)
+    engine = engine or get_engine(scene.engine)
     engine.check(scene)  # bad input never creates a run directory
     run = RunDirectory(results_root, scene)
     if run.is_complete() and not force:

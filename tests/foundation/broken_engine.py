@@ -4,7 +4,7 @@ import pandas as pd
 
 
 class BrokenEngine:
-    name = "analytic_broken"
+    name = "analytic"
 
     def check(self, scene):
         pass

@@ -113,21 +113,17 @@ def test_report_refuses_a_folder_that_is_not_a_run(tmp_path):
 
 
 def test_failed_engine_is_recorded_in_manifest(tmp_path, couette):
-    """An engine that crashes leaves status 'failed' with the error, and no metrics."""
-    from orchestrator.engines import REGISTRY
+    """An engine that crashes leaves status 'failed' with the error, its partial files, no metrics."""
     from orchestrator.errors import SolverError
     from orchestrator.execute import execute
     from orchestrator.io.rundir import RunDirectory
     from orchestrator.scene import scene_from_dict
 
+    from .broken_engine import BrokenEngine
+
     scene = scene_from_dict(couette)
-    REGISTRY["analytic_broken"] = "tests.foundation.broken_engine:BrokenEngine"
-    try:
-        object.__setattr__(scene, "engine", "analytic_broken")
-        with pytest.raises(SolverError, match="engine 'analytic_broken' crashed"):
-            execute(scene, tmp_path)
-    finally:
-        del REGISTRY["analytic_broken"]
+    with pytest.raises(SolverError, match="engine 'analytic' crashed: RuntimeError: half-way"):
+        execute(scene, tmp_path, engine=BrokenEngine())
     run = RunDirectory(tmp_path, scene)
     manifest = json.loads(run.manifest_path.read_text())
     assert manifest["status"] == "failed" and "RuntimeError: half-way" in manifest["error"]

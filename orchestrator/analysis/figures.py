@@ -1,4 +1,8 @@
-"""Figures of one silo run, after the thesis's Figs 3.7–3.18 (what a single run can show)."""
+"""Figures of one silo run, after the thesis's Figs 3.7–3.18 (what a single run can show).
+
+Every silo run renders these once its solver has finished, so they use fixed margins
+(:func:`~orchestrator.figures.fixed_layout_figure`), drawn once instead of twice.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +11,14 @@ from matplotlib.figure import Figure
 
 from orchestrator.analysis.discharge import SteadyWindow, flow_rate_series
 from orchestrator.analysis.profiles import KinematicFit
-from orchestrator.figures import plt
+from orchestrator.figures import fixed_layout_figure
 from orchestrator.theory.silo import kinematic_velocity
 
 
 def discharge_figure(t: np.ndarray, count: np.ndarray, window: SteadyWindow, rate: float, ci: float,
                      rate_window: float) -> Figure:
     """Cumulative count N(t) with the steady window and its fitted slope, and Q(t) below."""
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(5.0, 5.5), sharex=True, layout="tight")
+    fig, (top, bottom) = fixed_layout_figure(5.0, 5.5, rows=2, sharex=True)
     top.plot(t, count, lw=1.4, label="grains through the counting plane")
     top.axvspan(window.start, window.end, color="C1", alpha=0.15, label="steady window")
     n0 = np.interp(window.start, t, count)
@@ -33,7 +37,7 @@ def discharge_figure(t: np.ndarray, count: np.ndarray, window: SteadyWindow, rat
 
 def series_figure(t: np.ndarray, values: np.ndarray, ylabel: str, title: str) -> Figure:
     """One quantity against time (N in the silo, φ at the orifice)."""
-    fig, ax = plt.subplots(figsize=(5.0, 3.2), layout="tight")
+    fig, (ax,) = fixed_layout_figure(5.0, 3.2)
     ax.plot(t, values, lw=1.2)
     ax.set(xlabel="t after opening [s]", ylabel=ylabel, title=title)
     ax.grid(alpha=0.3)
@@ -42,7 +46,7 @@ def series_figure(t: np.ndarray, values: np.ndarray, ylabel: str, title: str) ->
 
 def profiles_figure(x: np.ndarray, profiles: np.ndarray, fit: KinematicFit, x_centre: float, d: float) -> Figure:
     """v_z(x) at each height with the fitted kinematic profile (thesis Figs 3.13–3.18)."""
-    fig, ax = plt.subplots(figsize=(5.5, 4.0), layout="tight")
+    fig, (ax,) = fixed_layout_figure(5.5, 4.0)
     for k, (zk, row) in enumerate(zip(fit.heights, profiles)):
         ax.plot((x - x_centre) / d, row, "o", ms=2.5, color=f"C{k % 10}", label=f"z = {zk / d:.3g} d")
         if np.isfinite(fit.b[k]):
@@ -56,7 +60,7 @@ def profiles_figure(x: np.ndarray, profiles: np.ndarray, fit: KinematicFit, x_ce
 
 def b_figure(fit: KinematicFit, d: float) -> Figure:
     """Fitted b(z)/d against z/d (thesis Fig. 3.14)."""
-    fig, ax = plt.subplots(figsize=(4.5, 3.4), layout="tight")
+    fig, (ax,) = fixed_layout_figure(4.5, 3.4)
     ax.errorbar(fit.heights / d, fit.b / d, yerr=fit.b_stderr / d, fmt="o-", ms=4, capsize=2)
     ax.set(xlabel="z / d", ylabel="b / d", title="kinematic model: fitted b(z)")
     ax.grid(alpha=0.3)

@@ -10,7 +10,7 @@ the 2-D form with the same b: b(z) is fitted with that form and a free flux.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,39 +18,33 @@ from numpy.typing import ArrayLike, NDArray
 from orchestrator.theory.silo import fit_kinematic_b
 
 
-@dataclass
-class ProfileAccumulator:
-    """Running sums of the coarse-grained v_z(x) at several heights (bounded memory)."""
+def profile_sums(heights: NDArray[np.float64], x_grid: NDArray[np.float64], band: float, kernel: float,
+                 x: ArrayLike, z: ArrayLike, vz: ArrayLike,
+                 mass: ArrayLike = 1.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One snapshot's Σ m v_z K(x - x_j) and Σ m K(x - x_j), each (heights, x_grid).
 
-    heights: NDArray[np.float64]  # z_k above the floor [m]
-    x_grid: NDArray[np.float64]  # [m]
-    band: float  # slab thickness around each z_k [m]
-    kernel: float  # Gaussian standard deviation in x [m]
-    weighted_v: NDArray[np.float64] = field(init=False)
-    weight: NDArray[np.float64] = field(init=False)
-    snapshots: int = 0
+    Grains within ``band``/2 of each height z_k [m] count, spread on ``x_grid`` [m] by a Gaussian
+    of standard deviation ``kernel`` [m]; positions [m], v_z [m/s], masses [kg] (or 1). Sums of
+    several snapshots, divided by :func:`average_profile`, give the time-averaged v̄_z(x).
+    """
+    x, z, vz = (np.asarray(a, dtype=float) for a in (x, z, vz))
+    m = np.broadcast_to(np.asarray(mass, dtype=float), x.shape)
+    weighted_v = np.zeros((heights.size, x_grid.size))
+    weight = np.zeros_like(weighted_v)
+    for k, zk in enumerate(heights):
+        sel = np.abs(z - zk) < band / 2
+        if not np.any(sel):
+            continue
+        kern = np.exp(-0.5 * ((x_grid[None, :] - x[sel, None]) / kernel) ** 2) * m[sel, None]
+        weighted_v[k] = kern.T @ vz[sel]
+        weight[k] = kern.sum(axis=0)
+    return weighted_v, weight
 
-    def __post_init__(self) -> None:
-        self.weighted_v = np.zeros((self.heights.size, self.x_grid.size))
-        self.weight = np.zeros_like(self.weighted_v)
 
-    def add(self, x: ArrayLike, z: ArrayLike, vz: ArrayLike, mass: ArrayLike = 1.0) -> None:
-        """Add one snapshot's grains (positions [m], v_z [m/s], masses [kg] or 1)."""
-        x, z, vz = (np.asarray(a, dtype=float) for a in (x, z, vz))
-        m = np.broadcast_to(np.asarray(mass, dtype=float), x.shape)
-        for k, zk in enumerate(self.heights):
-            sel = np.abs(z - zk) < self.band / 2
-            if not np.any(sel):
-                continue
-            kern = np.exp(-0.5 * ((self.x_grid[None, :] - x[sel, None]) / self.kernel) ** 2) * m[sel, None]
-            self.weighted_v[k] += kern.T @ vz[sel]
-            self.weight[k] += kern.sum(axis=0)
-        self.snapshots += 1
-
-    def profiles(self) -> NDArray[np.float64]:
-        """v̄_z(x) [m/s], (heights, x); NaN where no grain ever came."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(self.weight > 0, self.weighted_v / self.weight, np.nan)
+def average_profile(weighted_v: NDArray[np.float64], weight: NDArray[np.float64]) -> NDArray[np.float64]:
+    """v̄_z(x) [m/s] from summed :func:`profile_sums`; NaN where no grain ever came."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(weight > 0, weighted_v / weight, np.nan)
 
 
 @dataclass(frozen=True)

@@ -11,14 +11,15 @@ atom::
 :func:`iter_dump` yields one :class:`Snapshot` at a time, so memory is bounded by the largest
 snapshot, not the file. ``ITEM:`` blocks it does not know (e.g. an ``ITEM: LABEL`` line that some
 LIGGGHTS builds write) are skipped. A truncated last snapshot (a killed run) ends the iteration
-without raising: every snapshot yielded is complete.
+without raising: every snapshot yielded is complete. The same reader follows a dump that a
+running solver is still writing, so analysis can keep pace with the run.
 """
 
 from __future__ import annotations
 
 import gzip
-import itertools
 import os
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Iterator, Optional, Sequence
@@ -57,56 +58,132 @@ class Snapshot:
         return frame
 
 
+#: Bytes read at a time (a snapshot may span several chunks): with the snapshot being parsed, this
+#: bounds the reader's memory.
+CHUNK_BYTES = 1 << 18
+#: Seconds between two looks at a growing dump that has no new data.
+FOLLOW_POLL_SECONDS = 0.05
+
+
 def _open(path: Path) -> IO[bytes]:
-    return gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb", buffering=1 << 20)
+    return gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb", buffering=0)
 
 
-def _parse_block(lines: list[bytes], ncolumns: int) -> Optional[NDArray[np.float64]]:
-    """The atom lines as an (n, ncolumns) array, or None if the block is incomplete."""
-    if not lines:
-        return np.empty((0, ncolumns))
-    values = np.fromstring(b"".join(lines), dtype=np.float64, sep=" ")  # C parser, no Python loop
-    if values.size != len(lines) * ncolumns:
-        return None
-    return values.reshape(len(lines), ncolumns)
-
-
-def iter_dump(path: str | Path, columns: Optional[Sequence[str]] = None) -> Iterator[Snapshot]:
-    """Yield the snapshots of ``path`` one by one; ``columns`` keeps only those columns."""
-    path = Path(path)
+def _chunks(path: Path, writer_done: Optional[threading.Event]) -> Iterator[bytes]:
+    """The bytes of ``path`` in chunks; if ``writer_done`` is given, follow the file as it grows
+    (waiting for it to appear) until the event is set and everything written has been read."""
+    if writer_done is not None:
+        while not path.exists():
+            if writer_done.is_set() and not path.exists():
+                return  # the writer ended without ever opening its dump
+            writer_done.wait(FOLLOW_POLL_SECONDS)
     with _open(path) as handle:
-        timestep: Optional[int] = None
-        natoms: Optional[int] = None
-        box = np.zeros((3, 2))
         while True:
-            line = handle.readline()
-            if not line:
+            finished = writer_done is None or writer_done.is_set()  # before the read: no data lost
+            chunk = handle.read(CHUNK_BYTES)
+            if chunk:
+                yield chunk
+            elif finished:
                 return
-            if not line.startswith(b"ITEM:"):
-                continue  # values of a block this reader does not know
-            item = line[5:].strip()
+            else:
+                writer_done.wait(FOLLOW_POLL_SECONDS)
+
+
+def _line(buf: bytearray, pos: int) -> Optional[tuple[bytes, int]]:
+    """The line at ``pos`` (without its newline) and where the next one starts; None if unfinished."""
+    eol = buf.find(b"\n", pos)
+    return None if eol < 0 else (buf[pos:eol], eol + 1)
+
+
+def _lines_end(buf: bytearray, start: int, n: int) -> Optional[int]:
+    """Where the ``n`` lines from ``start`` end (after the n-th newline); None if not all written."""
+    if n == 0:
+        return start
+    following = buf.find(b"ITEM:", start)  # atom lines are numbers: the next block bounds them
+    bound = following if following >= 0 else len(buf)
+    available = buf.count(b"\n", start, bound)
+    if available < n:
+        return None
+    if available == n:
+        return buf.rfind(b"\n", start, bound) + 1
+    end = start
+    for _ in range(n):
+        end = buf.index(b"\n", end) + 1
+    return end
+
+
+def _parse_snapshot(buf: bytearray, pos: int, path: Path) -> Optional[tuple[Snapshot, int]]:
+    """The snapshot whose header starts at or after ``pos`` and where it ends; None if it is
+    not completely in ``buf`` yet."""
+    timestep: Optional[int] = None
+    natoms: Optional[int] = None
+    box = np.zeros((3, 2))
+    while True:
+        read = _line(buf, pos)
+        if read is None:
+            return None
+        line, pos = read
+        if not line.startswith(b"ITEM:"):
+            continue  # values of a block this reader does not know (e.g. ITEM: LABEL)
+        item = line[5:].strip()
+        if item == b"TIMESTEP" or item.startswith(b"NUMBER OF ATOMS"):
+            read = _line(buf, pos)
+            if read is None:
+                return None
+            value, pos = int(read[0]), read[1]
             if item == b"TIMESTEP":
-                timestep = int(handle.readline())
-            elif item.startswith(b"NUMBER OF ATOMS"):
-                natoms = int(handle.readline())
-            elif item.startswith(b"BOX BOUNDS"):
-                rows = [handle.readline().split() for _ in range(3)]
-                box = np.array([[float(v) for v in row[:2]] for row in rows])
-            elif item.startswith(b"ATOMS"):
-                names = tuple(item.decode().split()[1:])
-                if timestep is None or natoms is None:
-                    raise ValueError(f"{path}: ATOMS block before TIMESTEP / NUMBER OF ATOMS")
-                data = _parse_block(list(itertools.islice(handle, natoms)), len(names))
-                if data is None:
-                    return  # truncated snapshot (the run was killed while writing it)
-                if columns is not None:
-                    missing = [c for c in columns if c not in names]
-                    if missing:
-                        raise KeyError(f"{path}: columns {missing} not in dump (has: {', '.join(names)})")
-                    data = data[:, [names.index(c) for c in columns]]
-                    names = tuple(columns)
-                yield Snapshot(timestep, box.copy(), names, data)
-                timestep, natoms = None, None
+                timestep = value
+            else:
+                natoms = value
+        elif item.startswith(b"BOX BOUNDS"):
+            end = _lines_end(buf, pos, 3)
+            if end is None:
+                return None
+            box = np.array([[float(v) for v in row.split()[:2]] for row in buf[pos:end].splitlines()])
+            pos = end
+        elif item.startswith(b"ATOMS"):
+            if timestep is None or natoms is None:
+                raise ValueError(f"{path}: ATOMS block before TIMESTEP / NUMBER OF ATOMS")
+            names = tuple(item.decode().split()[1:])
+            end = _lines_end(buf, pos, natoms)
+            if end is None:
+                return None
+            block = bytes(memoryview(buf)[pos:end])  # np.fromstring takes immutable bytes only
+            values = np.fromstring(block, dtype=np.float64, sep=" ")  # C parser, no Python loop
+            if values.size != natoms * len(names):
+                raise ValueError(f"{path}: snapshot at timestep {timestep} has {values.size} values "
+                                 f"for {natoms} atoms x {len(names)} columns")
+            return Snapshot(timestep, box, names, values.reshape(natoms, len(names))), end
+
+
+def iter_dump(path: str | Path, columns: Optional[Sequence[str]] = None,
+              writer_done: Optional[threading.Event] = None) -> Iterator[Snapshot]:
+    """Yield the snapshots of ``path`` one by one; ``columns`` keeps only those columns.
+
+    With ``writer_done``, the dump is one a running solver is writing: snapshots are yielded as
+    soon as they are complete, and the iteration ends once the event is set and the file is read
+    to its end. Memory holds one snapshot and one chunk, whatever the file's length.
+    """
+    path = Path(path)
+    buf, pos = bytearray(), 0
+    for chunk in _chunks(path, writer_done):
+        del buf[:pos]  # what was parsed goes, the start of an incomplete snapshot stays
+        buf += chunk
+        pos = 0
+        while (parsed := _parse_snapshot(buf, pos, path)) is not None:
+            snap, pos = parsed
+            if columns is not None:
+                snap = _select(snap, columns, path)
+            yield snap
+    # what is left is an incomplete snapshot (the run was killed while writing it): dropped
+
+
+def _select(snap: Snapshot, columns: Sequence[str], path: Path) -> Snapshot:
+    missing = [c for c in columns if c not in snap.columns]
+    if missing:
+        raise KeyError(f"{path}: columns {missing} not in dump (has: {', '.join(snap.columns)})")
+    return Snapshot(snap.timestep, snap.box, tuple(columns),
+                    snap.data[:, [snap.columns.index(c) for c in columns]])
 
 
 def snapshot_to_vtk(snapshot: Snapshot, path: str | Path) -> Path:

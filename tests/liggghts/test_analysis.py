@@ -11,7 +11,7 @@ from scipy.integrate import quad
 from orchestrator.analysis.collision import measure_collision
 from orchestrator.analysis.discharge import block_average_rate, steady_window
 from orchestrator.analysis.packing import slab_packing_fraction, sphere_slab_volume
-from orchestrator.analysis.profiles import ProfileAccumulator, fit_b_of_z
+from orchestrator.analysis.profiles import average_profile, fit_b_of_z, profile_sums
 from orchestrator.theory.silo import kinematic_velocity
 
 
@@ -81,13 +81,13 @@ def test_collision_measurement_of_an_analytic_damped_contact():
 def test_kinematic_fit_recovers_b():
     b_true, q = 1.5e-3, 2e-5
     heights = np.array([2e-3, 5e-3, 1e-2])
-    acc = ProfileAccumulator(heights, np.linspace(-0.02, 0.02, 161), band=1e-3, kernel=1e-4)
+    x_grid = np.linspace(-0.02, 0.02, 161)
     rng = np.random.default_rng(3)
     x = rng.uniform(-0.02, 0.02, 60000)
-    for zk in heights:
-        z = np.full_like(x, zk)
-        acc.add(x, z, -kinematic_velocity(x, zk, b_true, q, dim=2))
-    fit = fit_b_of_z(heights, acc.x_grid, acc.profiles(), 0.0)
+    sums = [profile_sums(heights, x_grid, 1e-3, 1e-4, x, np.full_like(x, zk), -kinematic_velocity(x, zk, b_true, q, dim=2))
+            for zk in heights]  # one "snapshot" per height
+    profiles = average_profile(sum(s[0] for s in sums), sum(s[1] for s in sums))
+    fit = fit_b_of_z(heights, x_grid, profiles, 0.0)
     np.testing.assert_allclose(fit.b, b_true, rtol=0.03)
 
 
@@ -101,3 +101,27 @@ def test_grain_overlaps_exact_on_a_constructed_pair_set():
     assert o.contacts == 2
     assert o.mean == pytest.approx(2e-5, rel=1e-9) and o.max == pytest.approx(3e-5, rel=1e-9)
     assert grain_overlaps(np.array([0.0, 2 * d]), np.zeros(2), np.zeros(2), d / 2).contacts == 0
+
+
+def test_snapshot_series_window_equals_a_pass_over_only_those_snapshots():
+    from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
+
+    d = 1e-3
+    probe = SiloProbe(orifice=(0.004, 0.006, 0.0, 0.01), slab_height=d, heights=np.array([2 * d, 4 * d]),
+                      x_grid=np.linspace(0, 0.01, 41), band=d, kernel=d / 2, overlap_every=2)
+    rng = np.random.default_rng(7)
+    snaps = [(0.01 * k, *rng.uniform(0, 0.01, (3, 400)), rng.normal(-0.1, 0.02, 400), np.full(400, d / 2))
+             for k in range(10)]
+    whole = SiloSnapshotSeries(probe)
+    for snap in snaps:
+        whole.add(*snap)
+    part = SiloSnapshotSeries(probe)
+    for snap in snaps[3:8]:
+        part.add(*snap)
+    steady = whole.window(0.03, 0.07)
+    assert steady.snapshots == 5 and whole.snapshots == 10
+    np.testing.assert_allclose(steady.packing, [slab_packing_fraction(*s[1:4], s[5], probe.orifice, 0, d) for s in snaps[3:8]])
+    np.testing.assert_allclose(steady.profiles, part.window().profiles, rtol=1e-12)
+    # overlaps were sampled on snapshots 0, 2, 4, 6, 8 of the whole run: 4 and 6 are in the window
+    assert steady.overlap_mean.size == 2
+    assert whole.window(1.0, 2.0).snapshots == 0 and np.isnan(whole.window(1.0, 2.0).profiles).all()

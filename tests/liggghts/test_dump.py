@@ -88,5 +88,57 @@ def _peak(path: Path) -> int:
 
 
 def test_memory_does_not_grow_with_the_number_of_snapshots(tmp_path):
-    small, large = _peak(_repeat(tmp_path, 20)), _peak(_repeat(tmp_path, 400))
+    from orchestrator.io.dump import CHUNK_BYTES
+
+    few, many = _repeat(tmp_path, 200), _repeat(tmp_path, 2000)
+    assert CHUNK_BYTES < few.stat().st_size < many.stat().st_size / 5  # both longer than a chunk
+    small, large = _peak(few), _peak(many)
     assert large < 1.5 * small + 64_000
+
+
+def test_follows_a_dump_while_it_is_written(tmp_path):
+    """A writer appends the fixture in ragged pieces (cut mid-line and mid-header); the follower
+    yields exactly the snapshots of the finished file, each as soon as it is complete."""
+    import threading
+    import time
+
+    data = FIXTURE.read_bytes()
+    growing = tmp_path / "growing.dump"
+    done = threading.Event()
+    cuts = [0, 37, 400, 1111, len(data) // 2, len(data) - 5, len(data)]
+
+    def write() -> None:
+        time.sleep(0.1)  # the follower starts before the file exists
+        with open(growing, "wb") as out:
+            for a, b in zip(cuts, cuts[1:]):
+                out.write(data[a:b])
+                out.flush()
+                time.sleep(0.08)
+        done.set()
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    followed = list(iter_dump(growing, writer_done=done))
+    writer.join()
+    expected = list(iter_dump(FIXTURE))
+    assert [s.timestep for s in followed] == [s.timestep for s in expected]
+    for a, b in zip(followed, expected):
+        np.testing.assert_array_equal(a.data, b.data)
+
+
+def test_following_a_dump_never_written_ends_when_the_writer_does(tmp_path):
+    import threading
+
+    done = threading.Event()
+    done.set()
+    assert list(iter_dump(tmp_path / "never.dump", writer_done=done)) == []
+
+
+def test_a_corrupt_atom_line_is_an_error_not_a_silent_drop(tmp_path):
+    text = FIXTURE.read_text().splitlines(keepends=True)
+    last_atoms = max(i for i, line in enumerate(text) if line.startswith("ITEM: ATOMS"))
+    text[last_atoms + 3] = "1 1 0.001\n"  # a line with too few values
+    bad = tmp_path / "bad.dump"
+    bad.write_text("".join(text))
+    with pytest.raises(ValueError, match="timestep 1000"):
+        list(iter_dump(bad))

@@ -44,6 +44,8 @@ BEVERLOO_C, BEVERLOO_K = 0.58, 1.4
 #: Samples of the cumulative count over the discharge, and default particle snapshots.
 FLOW_SAMPLES = 500
 DEFAULT_SNAPSHOTS = 100
+#: The particle dump of a silo run, in its work folder.
+DUMP_FILE = "dump.grains"
 #: Slab above the orifice where the packing fraction is measured [grain diameters].
 PACKING_SLAB = 1.0
 #: Collision: the grains start this fraction of t_c × closing speed apart, and the run lasts
@@ -275,6 +277,7 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         dump_columns=columns,
         dump_every=max(1, round(interval / dt)),
         dump_region=dump_region,
+        dump_file=DUMP_FILE,
     )
     return ctx
 

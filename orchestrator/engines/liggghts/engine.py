@@ -11,12 +11,13 @@ import importlib
 import math
 import shutil
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, ClassVar
 
 from orchestrator.engines.base import RunOptions
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import FILL_PACKING, Deck, build_deck
+from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, build_deck
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
@@ -92,17 +93,26 @@ class LiggghtsEngine:
     def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
         np_ = 1 if isinstance(scene.geometry, CollisionGeometry) else options.np  # two grains: one rank
         deck, _ = self._write(scene, run.work, np_)
+        (run.work / DUMP_FILE).unlink(missing_ok=True)  # the follower must not read an older run's dump
         limit = options.wall_time_limit or scene.numerics.wall_time_limit
-        warm_up = threading.Thread(target=importlib.import_module, args=(RESULTS_MODULE,), daemon=True)
-        warm_up.start()  # LIGGGHTS runs on its own core(s); the other one loads pandas/matplotlib
-        try:
-            outcome = run_liggghts(
-                run.work / "in.liggghts", run.work, np_, deck.meta["simulated_time"], options.progress,
-                limit, screen_path=run.logs / "liggghts.screen",
-            )
-        finally:  # archive LIGGGHTS's own log whatever happened
-            if (run.work / "log.liggghts").exists():
-                shutil.copyfile(run.work / "log.liggghts", run.logs / "log.liggghts")
+        writer_done, cancelled = threading.Event(), threading.Event()
+        # LIGGGHTS runs on its own core(s); another one imports the analysis stack and reduces
+        # each dump snapshot as soon as it is written, so little is left to do once LIGGGHTS ends
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="grainflow-dump") as background:
+            live = background.submit(_analyse_while_running, scene, run, deck, writer_done, cancelled)
+            try:
+                outcome = run_liggghts(
+                    run.work / "in.liggghts", run.work, np_, deck.meta["simulated_time"], options.progress,
+                    limit, screen_path=run.logs / "liggghts.screen",
+                )
+            except BaseException:
+                cancelled.set()
+                raise
+            finally:  # archive LIGGGHTS's own log whatever happened
+                writer_done.set()
+                if (run.work / "log.liggghts").exists():
+                    shutil.copyfile(run.work / "log.liggghts", run.logs / "log.liggghts")
+            series = live.result()
         metrics: dict[str, Any] = {
             "engine": self.name,
             "np": np_,
@@ -112,10 +122,18 @@ class LiggghtsEngine:
             "liggghts_warnings": outcome.warnings,
             "contact": derived_summary(scene),
         }
-        warm_up.join()
         results = importlib.import_module(RESULTS_MODULE)
         if isinstance(scene.geometry, CollisionGeometry):
             metrics.update(results.analyse_collision(scene, run))
         else:
-            metrics.update(results.analyse_silo(scene, run, deck, outcome))
+            metrics.update(results.analyse_silo(scene, run, deck, outcome, series))
         return metrics
+
+
+def _analyse_while_running(scene: Scene, run: RunDirectory, deck: Deck, writer_done: threading.Event,
+                           cancelled: threading.Event) -> Any:
+    """Import the analysis stack, then follow the dump LIGGGHTS is writing (silos that dump)."""
+    results = importlib.import_module(RESULTS_MODULE)
+    if deck.meta["kind"] == "silo" and deck.meta["dump_columns"]:
+        return results.reduce_dump(scene, run, deck, writer_done, cancelled)
+    return None

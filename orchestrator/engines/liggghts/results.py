@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import re
+import threading
 from typing import Any, Optional
 
 import numpy as np
@@ -16,11 +17,11 @@ import pandas as pd
 from orchestrator.analysis import figures
 from orchestrator.analysis.collision import measure_collision
 from orchestrator.analysis.discharge import block_average_rate, steady_window
-from orchestrator.analysis.overlaps import grain_overlaps
-from orchestrator.analysis.packing import slab_packing_fraction, time_average
-from orchestrator.analysis.profiles import ProfileAccumulator, fit_b_of_z, peak_position
+from orchestrator.analysis.packing import time_average
+from orchestrator.analysis.profiles import fit_b_of_z, peak_position
+from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import FILL_PACKING, PACKING_SLAB, Deck
+from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, PACKING_SLAB, Deck
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
@@ -33,8 +34,8 @@ from orchestrator.theory.silo import beverloo_flow_rate, hydraulic_diameter
 PROFILE_HEIGHTS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
 #: Q(t) in the figure is shown over windows of this many seconds.
 RATE_FIGURE_WINDOW = 0.01
-#: Overlap statistics are sampled on at most this many steady snapshots.
-OVERLAP_SNAPSHOTS = 50
+#: Overlap statistics are sampled on about this many snapshots of the planned discharge.
+OVERLAP_SNAPSHOTS = 100
 
 _FILLED = re.compile(r"grainflow: filled (\d+) grains")
 _OPENED = re.compile(r"grainflow: opened at t = (\S+) s")
@@ -83,8 +84,13 @@ def _marker(pattern: re.Pattern[str], screen: str, what: str) -> str:
     return found.group(1)
 
 
-def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcome) -> dict[str, Any]:
-    """Discharge rate, steady window, N range, orifice packing, v_z profiles and b(z)."""
+def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcome,
+                 series: Optional[SiloSnapshotSeries] = None) -> dict[str, Any]:
+    """Discharge rate, steady window, N range, orifice packing, v_z profiles and b(z).
+
+    ``series`` is the dump already reduced while LIGGGHTS ran (see :func:`reduce_dump`); without
+    it the dump is read now.
+    """
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     d = scene.material.diameter
@@ -106,7 +112,8 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
         window_metrics, window = _flow_metrics(run, t_open)
         metrics.update(window_metrics)
     if deck.meta["dump_columns"]:
-        metrics.update(_particle_metrics(scene, run, deck, t_open, window))
+        series = series if series is not None else reduce_dump(scene, run, deck)
+        metrics.update(_particle_metrics(scene, run, series, t_open, window))
     q_beverloo = float(beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), d, 0.58, 1.4,
                                           metrics.get("orifice_packing_fraction") or FILL_PACKING,
                                           g=scene.gravity))
@@ -158,84 +165,90 @@ def _profile_heights(geo: SiloGeometry, d: float, fill: float) -> np.ndarray:
     return heights if heights.size else np.array([d])
 
 
-def _overlap_stride(deck: Deck, window: Optional[tuple[float, float]]) -> int:
-    """Every how many steady snapshots to measure overlaps, for at most OVERLAP_SNAPSHOTS of them."""
-    if window is None:
-        return 1
-    expected = (window[1] - window[0]) / (deck.meta["dump_every"] * deck.meta["time_step"])
-    return max(1, math.ceil(expected / OVERLAP_SNAPSHOTS))
-
-
-def _particle_metrics(scene: Scene, run: RunDirectory, deck: Deck, t_open: float,
-                      window: Optional[tuple[float, float]]) -> dict[str, Any]:
-    """One streaming pass over the dump: φ above the orifice, v_z profiles, VTK files."""
+def silo_probe(scene: Scene, deck: Deck) -> SiloProbe:
+    """What each dump snapshot of ``scene``'s run is reduced to."""
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     d = scene.material.diameter
-    dt = deck.meta["time_step"]
-    x0, x1, y0, y1 = geom.orifice_bounds(geo)
-    cx = geo.center[0]
-    heights = _profile_heights(geo, d, deck.meta["levels"]["expected_fill"])
-    acc = ProfileAccumulator(heights, np.arange(0.0, geo.width_x + 1e-12, d / 4), band=d, kernel=d / 2)
-    packing_t, packing_phi = [], []
-    overlap_mean, overlap_max = [], []
+    planned = deck.meta["discharge_time"] / (deck.meta["dump_every"] * deck.meta["time_step"])
+    return SiloProbe(
+        orifice=geom.orifice_bounds(geo),
+        slab_height=PACKING_SLAB * d,
+        heights=_profile_heights(geo, d, deck.meta["levels"]["expected_fill"]),
+        x_grid=np.arange(0.0, geo.width_x + 1e-12, d / 4),
+        band=d,
+        kernel=d / 2,
+        packing=scene.wants(Output.ORIFICE_PACKING),
+        profiles=scene.wants(Output.VELOCITY_PROFILES),
+        # is the stiffness stiff enough (mean overlap < 0.5 % d)? A sample of snapshots answers it
+        overlap_every=max(1, math.ceil(planned / OVERLAP_SNAPSHOTS)) if "radius" in deck.meta["dump_columns"] else 0,
+    )
+
+
+def reduce_dump(scene: Scene, run: RunDirectory, deck: Deck, writer_done: Optional[threading.Event] = None,
+                cancelled: Optional[threading.Event] = None) -> SiloSnapshotSeries:
+    """Reduce every snapshot of ``work/dump.grains`` (and write its VTK file if asked for).
+
+    With ``writer_done`` the dump is followed while LIGGGHTS writes it, so this runs alongside
+    the simulation; ``cancelled`` stops it early (the run failed: nothing will use the result).
+    """
+    series = SiloSnapshotSeries(silo_probe(scene, deck))
     vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
-    dump = run.work / "dump.grains"
-    snapshots = steady = 0
-    overlap_stride = _overlap_stride(deck, window)
-    for snap in iter_dump(dump) if dump.exists() else ():
-        t = snap.timestep * dt - t_open
-        snapshots += 1
+    dt = deck.meta["time_step"]
+    for snap in iter_dump(run.work / DUMP_FILE, writer_done=writer_done):
+        if cancelled is not None and cancelled.is_set():
+            break
         if vtk_dir:
             snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
-        if window is not None and not (window[0] <= t <= window[1]):
-            continue
-        steady += 1
-        # is the stiffness stiff enough? (mean overlap < 0.5 % d) A neighbour search per snapshot
-        # is the costliest step here; a bounded sample of the steady snapshots answers it.
-        if "radius" in snap.columns and (steady - 1) % overlap_stride == 0:
-            overlaps = grain_overlaps(snap.column("x"), snap.column("y"), snap.column("z"), snap.column("radius"))
-            overlap_mean.append(overlaps.mean)
-            overlap_max.append(overlaps.max)
-        if scene.wants(Output.ORIFICE_PACKING):
-            packing_t.append(t)
-            packing_phi.append(slab_packing_fraction(snap.column("x"), snap.column("y"), snap.column("z"),
-                                                     snap.column("radius"), (x0, x1, y0, y1), 0.0, PACKING_SLAB * d))
-        if scene.wants(Output.VELOCITY_PROFILES):
-            mass = snap.column("radius") ** 3 if "radius" in snap.columns else 1.0
-            acc.add(snap.column("x"), snap.column("z"), snap.column("vz"), mass)
-    metrics: dict[str, Any] = {"snapshots": snapshots}
-    if overlap_mean:
-        metrics.update(mean_overlap_over_d=float(np.mean(overlap_mean)) / d,
-                       max_overlap_over_d=float(np.max(overlap_max)) / d,
-                       overlap_snapshots=len(overlap_mean))
-    if scene.wants(Output.ORIFICE_PACKING):
-        phi, sem, n = time_average(packing_phi)
-        run.write_table("orifice_packing", pd.DataFrame({"t": packing_t, "phi": packing_phi}))
+        column = lambda name: snap.column(name) if name in snap.columns else None  # noqa: E731
+        series.add(snap.timestep * dt, snap.column("x"), snap.column("y"), snap.column("z"),
+                   column("vz"), column("radius"))
+    return series
+
+
+def _particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries, t_open: float,
+                      window: Optional[tuple[float, float]]) -> dict[str, Any]:
+    """φ above the orifice, v_z profiles, b(z) and overlaps over the steady window's snapshots."""
+    geo = scene.geometry
+    assert isinstance(geo, SiloGeometry)
+    d = scene.material.diameter
+    cx = geo.center[0]
+    probe = series.probe
+    start, end = (t_open + window[0], t_open + window[1]) if window else (-math.inf, math.inf)
+    steady = series.window(start, end)
+    metrics: dict[str, Any] = {"snapshots": series.snapshots}
+    if steady.overlap_mean.size:
+        metrics.update(mean_overlap_over_d=float(np.mean(steady.overlap_mean)) / d,
+                       max_overlap_over_d=float(np.max(steady.overlap_max)) / d,
+                       overlap_snapshots=int(steady.overlap_mean.size))
+    t = steady.times - t_open
+    if probe.packing:
+        phi, sem, n = time_average(steady.packing)
+        run.write_table("orifice_packing", pd.DataFrame({"t": t, "phi": steady.packing}))
         if n:
-            fig = figures.series_figure(np.array(packing_t), np.array(packing_phi), "φ above the orifice",
+            fig = figures.series_figure(t, steady.packing, "φ above the orifice",
                                         f"slab 0 < z < {PACKING_SLAB:g} d over the orifice")
             run.save_figure("orifice_packing", fig)
         metrics.update(orifice_packing_fraction=phi, orifice_packing_sem=sem, orifice_packing_samples=n)
-    if scene.wants(Output.VELOCITY_PROFILES) and acc.snapshots:
-        profiles = acc.profiles()
-        fit = fit_b_of_z(heights, acc.x_grid, profiles, cx)
-        rows = [{"z": z, "x": x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(acc.x_grid, row)]
+    if steady.profiles is not None and steady.snapshots:
+        heights, x_grid, profiles = probe.heights, probe.x_grid, steady.profiles
+        fit = fit_b_of_z(heights, x_grid, profiles, cx)
+        rows = [{"z": z, "x": x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(x_grid, row)]
         run.write_table("velocity_profiles", pd.DataFrame(rows))
         run.write_table("kinematic_b", pd.DataFrame({"z": heights, "b": fit.b, "b_stderr": fit.b_stderr,
                                                      "flux_per_depth": fit.flux}))
-        for name, fig in (("velocity_profiles", figures.profiles_figure(acc.x_grid, profiles, fit, cx, d)),
+        for name, fig in (("velocity_profiles", figures.profiles_figure(x_grid, profiles, fit, cx, d)),
                           ("kinematic_b", figures.b_figure(fit, d))):
             run.save_figure(name, fig)
         finite = np.isfinite(fit.b)
         metrics.update(
             profile_heights_m=heights.tolist(),
-            profile_peak_offset_m=[peak_position(acc.x_grid, row) - cx for row in profiles],
+            profile_peak_offset_m=[peak_position(x_grid, row) - cx for row in profiles],
             profile_peak_vz_m_per_s=[float(np.nanmin(row)) for row in profiles],
             kinematic_b_m=[float(b) if np.isfinite(b) else None for b in fit.b],
             kinematic_b_mean_m=float(np.mean(fit.b[finite])) if finite.any() else None,
-            profile_snapshots=acc.snapshots,
+            profile_snapshots=steady.snapshots,
         )
     return metrics

@@ -223,7 +223,7 @@ def run_liggghts(
         if proc.poll() is None:  # a limit, NaN or an interrupt: stop the whole process group
             os.killpg(proc.pid, signal.SIGKILL)
         returncode = proc.wait()
-        while True:  # what the process wrote before it ended (the ERROR line of an abort)
+        while not eof:  # stopped early: what the process wrote before it ended (the ERROR line of an abort)
             try:
                 line = lines.get(timeout=1.0)
             except queue.Empty:

@@ -122,3 +122,26 @@ def test_rolling_friction_deck_runs(tmp_path):
     )
     assert "rolling_friction cdt" in (result.run_dir / "work" / "in.liggghts").read_text()
     assert result.metrics["grains_poured"] == 600 and result.metrics["dangerous_builds"] == 0
+
+
+@requires_liggghts
+def test_small_silo_dump_reduced_while_written_equals_a_pass_over_the_finished_dump(silo_small_run, tmp_path):
+    """The engine reduces each snapshot as LIGGGHTS writes it: re-analysing the finished dump
+    afterwards must give the very same metrics (no snapshot missed, none read half-written)."""
+    import shutil
+
+    from orchestrator.engines.liggghts.deck import build_deck
+    from orchestrator.engines.liggghts.results import analyse_silo
+    from orchestrator.engines.liggghts.runner import RunOutcome
+    from orchestrator.io.rundir import RunDirectory
+
+    result, _ = silo_small_run
+    silo = scene("silo_small")
+    copy = RunDirectory(tmp_path, silo)
+    shutil.copytree(result.run_dir, copy.path)
+    screen = (copy.logs / "liggghts.screen").read_text()
+    offline = analyse_silo(silo, copy, build_deck(silo), RunOutcome(0, 1.0, screen, 0, 0, []))
+    assert offline["snapshots"] == result.metrics["snapshots"] > 50
+    for key in ("orifice_packing_fraction", "orifice_packing_samples", "profile_peak_vz_m_per_s", "kinematic_b_m",
+                "mean_overlap_over_d", "max_overlap_over_d", "overlap_snapshots", "flow_rate_grains_per_s"):
+        assert offline[key] == result.metrics[key], key

@@ -33,6 +33,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts are plain: "[m]", "[fit]" are units and TOML tables, not markup
 )
 app.add_typer(theory_app, name="theory")
 

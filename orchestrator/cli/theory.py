@@ -28,7 +28,7 @@ from orchestrator.theory.silo import beverloo_flow_rate, fit_beverloo, hydraulic
 
 theory_app = typer.Typer(help="Closed-form theory: Couette and Poiseuille µ(I) profiles, "
                               "contact parameters, Beverloo flow rates (thesis ch. 2-5).",
-                         no_args_is_help=True)
+                         no_args_is_help=True, rich_markup_mode=None)
 
 
 class PoiseuilleVariant(str, Enum):

@@ -90,6 +90,13 @@ def test_every_subcommand_has_help(tmp_path):
         assert res.returncode == 0 and "Usage" in res.stdout, sub
 
 
+def test_help_keeps_units_and_table_names_in_brackets(tmp_path):
+    """Help texts name units as [m] and TOML tables as [fit]: they must reach the user as written."""
+    contact = grainflow("theory", "contact", "--help", cwd=tmp_path).stdout
+    assert "grain diameter [m]" in contact and "collision time t_c [s]" in contact
+    assert "names a [fit]" in " ".join(grainflow("study", "--help", cwd=tmp_path).stdout.split())
+
+
 def test_study_and_report(tmp_path):
     study = ROOT / "workflows" / "studies" / "couette_plate_velocity.toml"
     res = grainflow("study", str(study), "--out", str(tmp_path), "--json", cwd=tmp_path)

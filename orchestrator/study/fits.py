@@ -68,7 +68,9 @@ def fit_study(law: str, scenes: list[Scene], rows: list[dict[str, Any]], folder:
     else:
         raise ValueError(f"unknown law {law!r}")
     ax.errorbar(x_plot, q, yerr=ci if sigma is not None else None, fmt="o", capsize=3, label="runs")
-    ax.set(xlabel=xlabel, ylabel="Q [grains/s]", title=f"{law} fit")
+    fitted = ", ".join(f"{name} = {value:.3g} ± {fit.stderr[name]:.2g}" for name, value in fit.params.items())
+    ax.set(xlabel=xlabel, ylabel="Q [grains/s]")
+    ax.set_title(f"{law} fit: {fitted}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(frameon=False)
     atomic_write(folder / f"fit_{law}.png", lambda h: fig.savefig(h, format="png", dpi=120))

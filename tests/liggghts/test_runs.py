@@ -145,3 +145,23 @@ def test_small_silo_dump_reduced_while_written_equals_a_pass_over_the_finished_d
     for key in ("orifice_packing_fraction", "orifice_packing_samples", "profile_peak_vz_m_per_s", "kinematic_b_m",
                 "mean_overlap_over_d", "max_overlap_over_d", "overlap_snapshots", "flow_rate_grains_per_s"):
         assert offline[key] == result.metrics[key], key
+
+
+@requires_liggghts
+def test_orifice_sweep_small_gives_a_beverloo_fit(tmp_path):
+    """workflows/studies/orifice_sweep_small.toml on real LIGGGHTS (4 orifices, 4d to 7d, two
+    workers): Q grows with the orifice and Beverloo's fit gives k in the range reported for
+    spheres (1 to 2; the literature's 1.4, the thesis's 1.47) with a finite error on C and k."""
+    from orchestrator.paths import PROJECT_ROOT
+    from orchestrator.study import load_study, run_study
+
+    study, scenes = load_study(PROJECT_ROOT / "workflows" / "studies" / "orifice_sweep_small.toml")
+    result = run_study(study, scenes, tmp_path)
+    assert not result.failed
+    q = [row["flow_rate_grains_per_s"] for row in result.rows]
+    assert q == sorted(q) and q[0] > 0
+    fit = result.fit
+    assert 1.0 < fit["params"]["k"] < 2.0 and 0 < fit["stderr"]["k"] < 0.5
+    assert 0 < fit["stderr"]["C"] < 0.2 * fit["params"]["C"]
+    assert fit["chi2_reduced"] < 10
+    assert len(list((tmp_path / "studies").glob("*/fit_beverloo.png"))) == 1

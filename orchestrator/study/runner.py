@@ -9,6 +9,7 @@ error, run directory) and ``table.csv`` (one row per run), written atomically af
 from __future__ import annotations
 
 import hashlib
+import multiprocessing
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,7 +103,9 @@ def run_study(
         for i, scene in enumerate(scenes):
             record(i, run_one(scene, str(root), ex.np, points[i]))
     else:
-        with ProcessPoolExecutor(max_workers=ex.workers) as pool:
+        # forkserver: forking this process itself would copy its threads' locks (Python 3.12+ warns)
+        context = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(max_workers=ex.workers, mp_context=context) as pool:
             futures: dict[Future, int] = {
                 pool.submit(run_one, scene, str(root), ex.np, points[i]): i
                 for i, scene in enumerate(scenes)

@@ -86,3 +86,30 @@ def test_orifice_smaller_than_a_grain_never_starts(tmp_path):
     with pytest.raises(InputError, match="geometry.orifice_y"):
         execute(scene("silo_small", "geometry.orifice_y=3e-4"), tmp_path)
     assert not any(tmp_path.iterdir())
+
+
+@requires_liggghts
+def test_interrupt_during_discharge_stops_the_dump_reader_and_keeps_the_complete_snapshots(tmp_path):
+    """Ctrl-C while LIGGGHTS writes the dump (and the engine reads it): the run stops at once,
+    is recorded as failed, and the dump and VTK files of the snapshots written so far stay."""
+    from orchestrator.io.dump import iter_dump
+
+    silo = scene("silo_small", "outputs=['flow_rate', 'particles_vtk']", "numerics.output_interval=2e-3")
+    run = RunDirectory(tmp_path, silo)
+    dump = run.work / "dump.grains"
+
+    def interrupt_after_three_snapshots(fraction: float, message: str) -> None:
+        if dump.exists() and len(list((run.work / "vtk").glob("*.vtp"))) >= 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        execute(silo, tmp_path, RunOptions(progress=interrupt_after_three_snapshots))
+    manifest = _manifest(run.path)
+    assert manifest["status"] == "failed" and "interrupted" in manifest["error"]
+    assert manifest["wall_seconds"] < 120
+    written = [s.timestep for s in iter_dump(dump)]
+    vtk = sorted(run.work.glob("vtk/grains_*.vtp"))
+    assert len(written) >= 3 and len(vtk) >= 3
+    # every VTK file is of a complete snapshot of the dump (none half-written: they are atomic)
+    assert {int(p.stem.split("_")[1]) for p in vtk} <= set(written)
+    assert not list(run.work.glob("vtk/.*"))

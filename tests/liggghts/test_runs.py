@@ -165,3 +165,18 @@ def test_orifice_sweep_small_gives_a_beverloo_fit(tmp_path):
     assert 0 < fit["stderr"]["C"] < 0.2 * fit["params"]["C"]
     assert fit["chi2_reduced"] < 10
     assert len(list((tmp_path / "studies").glob("*/fit_beverloo.png"))) == 1
+
+
+@requires_liggghts
+def test_particles_vtk_files_for_paraview(tmp_path):
+    """``particles_vtk``: one .vtp per snapshot, written while LIGGGHTS runs, with every grain."""
+    import pyvista
+
+    silo = scene("silo_small", "outputs=['flow_rate', 'particles_vtk']", "numerics.duration=0.02",
+                 "numerics.output_interval=5e-3")
+    result = execute(silo, tmp_path)
+    files = sorted(result.run_dir.glob("work/vtk/grains_*.vtp"))
+    assert len(files) == result.metrics["snapshots"] >= 4
+    cloud = pyvista.read(files[-1])
+    assert abs(cloud.n_points - 1500) <= 15  # every grain in the box (recycling keeps N)
+    assert {"radius", "velocity"} <= set(cloud.point_data.keys())

@@ -6,13 +6,15 @@ Every silo run renders these once its solver has finished, so they use fixed mar
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from matplotlib.figure import Figure
 
 from orchestrator.analysis.discharge import SteadyWindow, flow_rate_series
 from orchestrator.analysis.profiles import KinematicFit
 from orchestrator.figures import fixed_layout_figure
-from orchestrator.theory.silo import kinematic_velocity
+from orchestrator.theory.silo import FitResult, janssen_wall_stress, kinematic_velocity
 
 
 def discharge_figure(t: np.ndarray, count: np.ndarray, window: SteadyWindow, rate: float, ci: float,
@@ -64,4 +66,19 @@ def b_figure(fit: KinematicFit, d: float) -> Figure:
     ax.errorbar(fit.heights / d, fit.b / d, yerr=fit.b_stderr / d, fmt="o-", ms=4, capsize=2)
     ax.set(xlabel="z / d", ylabel="b / d", title="kinematic model: fitted b(z)")
     ax.grid(alpha=0.3)
+    return fig
+
+
+def janssen_figure(z: np.ndarray, sigma_w: np.ndarray, sem: Optional[np.ndarray], h: float,
+                   fit: Optional[FitResult], d: float) -> Figure:
+    """Wall stress σw(z) of the settled column with Janssen's fit (thesis 3.3, times K)."""
+    fig, (ax,) = fixed_layout_figure(4.5, 3.6)
+    ax.errorbar(sigma_w, z / d, xerr=sem, fmt="o", ms=3, capsize=2, label="DEM, walls")
+    if fit is not None:
+        zs = np.linspace(0.0, h, 200)
+        label = f"Janssen: λ = {fit.params['lam'] / d:.3g} d"
+        ax.plot(janssen_wall_stress(zs, h, fit.params["sigma_sat"], fit.params["lam"]), zs / d, "-", label=label)
+    ax.set(xlabel="σ_w [Pa]", ylabel="z / d", title="normal stress on the walls, settled column")
+    ax.grid(alpha=0.3)
+    ax.legend(frameon=False, fontsize=8)
     return fig

@@ -113,6 +113,34 @@ def janssen_apparent_mass(mass: ArrayLike, rho: float, area: float, radius: floa
     return m_sat * -np.expm1(-np.asarray(mass, dtype=float) / m_sat)
 
 
+def janssen_wall_stress(z: ArrayLike, h: float, sigma_sat: float, lam: float) -> NDArray[np.float64]:
+    """Normal stress on the walls σw(z) = K σzz(z) = σ_sat (1 - exp(-(h - z)/λ)) [Pa] (K × 3.3),
+    z [m] from the bottom, h the fill height [m]; Janssen gives σ_sat = ρ g R/(2 µw). Zero above h."""
+    depth = np.maximum(h - np.asarray(z, dtype=float), 0.0)
+    return sigma_sat * -np.expm1(-depth / lam)
+
+
+def fit_janssen_wall_stress(z: ArrayLike, sigma_w: ArrayLike, h: float,
+                            sigma: ArrayLike | None = None) -> FitResult:
+    """Fit (sigma_sat [Pa], lam [m]) of :func:`janssen_wall_stress` to wall stresses at heights z."""
+    z = np.asarray(z, dtype=float)
+    sigma_w = np.asarray(sigma_w, dtype=float)
+    require(h > 0, "h", h, "(0, inf)")
+    p0 = (float(np.max(sigma_w)) * 1.5, h / 2.0)
+    model = lambda x, sigma_sat, lam: janssen_wall_stress(x, h, sigma_sat, lam)  # noqa: E731
+    return _fit(model, z, sigma_w, ("sigma_sat", "lam"), p0, sigma, bounds=((0, 1e-12), (np.inf, np.inf)))
+
+
+def janssen_coefficients(sigma_sat: float, lam: float, rho: float, radius: float,
+                         g: float = G) -> tuple[float, float]:
+    """(K, µw) that a fitted wall-stress profile implies: σ_sat = K ρ g λ and λ = R/(2 K µw), so
+    K = σ_sat/(ρ g λ) and µw = ρ g R/(2 σ_sat), the friction the walls actually mobilise
+    (at most the contact law's µw: a settled column need not slide on its walls)."""
+    for name, value in (("sigma_sat", sigma_sat), ("lam", lam), ("rho", rho), ("radius", radius)):
+        require(value > 0, name, value, "(0, inf)")
+    return sigma_sat / (rho * g * lam), rho * g * radius / (2.0 * sigma_sat)
+
+
 def janssen_flow_rate(H: ArrayLike, Q0: float, H0: float) -> NDArray[np.float64]:
     """Saturating flow rate Q(H) = Q0 (1 - exp(-H/H0)) of the DEM silo vs fill height (Fig. 3.7)."""
     return Q0 * -np.expm1(-np.asarray(H, dtype=float) / H0)

@@ -88,6 +88,26 @@ def test_dump_only_for_outputs_that_need_particles():
     assert "massflow" not in packing  # no counting without flow_rate
 
 
+def test_wall_forces_are_stored_only_for_the_janssen_output():
+    plain = build_deck(scene("silo_small")).text
+    assert "store_force" not in plain and "janssen" not in plain
+    deck = build_deck(scene("silo_janssen"))
+    commands = [" ".join(c.split()) for c in _commands(deck.text)]
+    walls = [c for c in commands if c.startswith("fix wall_") or c.startswith("fix walls ")]
+    assert len(walls) == 6 and all(c.endswith("store_force yes") for c in walls[:5])  # 4 sides, floor+lid
+    assert not walls[-1].endswith("store_force yes")  # the floor-only fix after opening: not needed
+    dump = next(c for c in commands if c.startswith("dump janssen"))
+    assert dump.split()[5:] == ["janssen.dump", "z", "radius", "f_force_walls[3]",
+                                "f_force_wall_x0[1]", "f_force_wall_x0[3]", "f_force_wall_x1[1]", "f_force_wall_x1[3]",
+                                "f_force_wall_y0[2]", "f_force_wall_y0[3]", "f_force_wall_y1[2]", "f_force_wall_y1[3]"]
+    periodic = build_deck(scene("silo_janssen", "geometry.periodic_y=true", "geometry.orifice_y=6e-3")).text
+    assert "f_force_wall_y0" not in periodic and "f_force_wall_x1[1]" in periodic
+    no_walls = scene("silo_janssen", "geometry.periodic_x=true", "geometry.periodic_y=true",
+                     "geometry.orifice_x=6e-3", "geometry.orifice_y=6e-3")
+    with pytest.raises(InputError, match="janssen_stress.*no side wall"):
+        LiggghtsEngine().check(no_walls)
+
+
 def test_no_recycling_no_reinsertion():
     text = build_deck(scene("silo_small", 'effects=["gravity", "friction"]', 'outputs=["flow_rate"]')).text
     assert "fix recycle" not in text and "delete_atoms    region below" in text

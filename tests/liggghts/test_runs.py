@@ -180,3 +180,23 @@ def test_particles_vtk_files_for_paraview(tmp_path):
     cloud = pyvista.read(files[-1])
     assert abs(cloud.n_points - 1500) <= 15  # every grain in the box (recycling keeps N)
     assert {"radius", "velocity"} <= set(cloud.point_data.keys())
+
+
+@requires_liggghts
+def test_settled_column_load_balance_and_wall_stress(tmp_path):
+    """workflows/scenes/silo_janssen.toml, 4000 grains settled in a 12d box (fill ≈ 27 d):
+    static equilibrium (floor + wall friction = weight), the walls carry part of the weight
+    (Janssen's screening), the wall friction stays within Coulomb's µw, σw grows with depth."""
+    import pandas as pd
+
+    result = execute(scene("silo_janssen"), tmp_path)
+    m = result.metrics
+    assert m["janssen_load_balance"] == pytest.approx(1.0, abs=0.02)
+    assert 0.05 < m["janssen_wall_load_fraction"] < 0.6 and m["janssen_floor_load_fraction"] < 0.95
+    assert 0 < m["janssen_wall_friction_mobilised"] <= 0.5  # the scene's µw
+    profile = pd.read_csv(result.run_dir / "tables" / "janssen_wall_stress.csv")
+    third = len(profile) // 3
+    assert profile["sigma_w"][1:third + 1].mean() > 2 * profile["sigma_w"][-third:].mean()
+    # λ is finite, but loosely fixed by a column shorter than λ (see docs/liggghts.md)
+    assert m["janssen_length_m"] > 0 and np.isfinite(m["janssen_length_stderr_m"])
+    assert (result.run_dir / "figures" / "janssen_wall_stress.png").stat().st_size > 0

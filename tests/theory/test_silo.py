@@ -8,7 +8,8 @@ from scipy.integrate import quad, solve_ivp
 
 from orchestrator.theory import DomainError
 from orchestrator.theory.silo import (
-    beverloo_flow_rate, equivalent_radius, fit_beverloo, fit_janssen_flow_rate,
+    beverloo_flow_rate, equivalent_radius, fit_beverloo, fit_janssen_flow_rate, fit_janssen_wall_stress,
+    janssen_coefficients, janssen_wall_stress,
     fit_kinematic_b, fit_kinematic_b_by_height, fit_linear, hydraulic_diameter, janssen_apparent_mass,
     janssen_flow_rate, janssen_length, janssen_stress, kinematic_velocity, number_density, volume_flux)
 
@@ -131,3 +132,19 @@ def test_domain_errors() -> None:
         beverloo_flow_rate(1e-2, d, 0.58, 1.4, 0.6, dim=4)
     with pytest.raises(DomainError, match="mu_w = 0"):
         janssen_length(0.1, 0.5, 0.0)
+
+
+def test_wall_stress_fit_recovers_janssen_and_its_coefficients():
+    """σw = K σzz: a profile built from (ρ, R, K, µw) gives back λ, σ_sat, then K and µw exactly."""
+    rho, R, K, mu_w, h = 1500.0, 3e-3, 0.6, 0.4, 0.02
+    z = np.linspace(0.5e-3, h - 0.5e-3, 30)
+    exact = K * janssen_stress(z, h, rho, R, K, mu_w)
+    sigma_sat, lam = rho * 9.81 * R / (2 * mu_w), janssen_length(R, K, mu_w)
+    np.testing.assert_allclose(janssen_wall_stress(z, h, sigma_sat, lam), exact, rtol=1e-12)
+    noisy = exact * (1 + 0.02 * np.random.default_rng(5).standard_normal(z.size))
+    fit = fit_janssen_wall_stress(z, noisy, h)
+    assert fit.params["lam"] == pytest.approx(lam, rel=4 * fit.stderr["lam"] / lam)
+    assert fit.stderr["lam"] < 0.2 * lam
+    assert janssen_coefficients(sigma_sat, lam, rho, R) == pytest.approx((K, mu_w), rel=1e-12)
+    with pytest.raises(DomainError, match="sigma_sat"):
+        janssen_coefficients(-1.0, lam, rho, R)

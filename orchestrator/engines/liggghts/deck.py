@@ -46,6 +46,10 @@ FLOW_SAMPLES = 500
 DEFAULT_SNAPSHOTS = 100
 #: The particle dump of a silo run, in its work folder.
 DUMP_FILE = "dump.grains"
+#: The wall forces of the settled column (output ``janssen_stress``), and how long they are sampled.
+JANSSEN_FILE = "janssen.dump"
+JANSSEN_TIME = 5e-3  # s, after settling, orifice closed
+JANSSEN_SNAPSHOTS = 10
 #: Slab above the orifice where the packing fraction is measured [grain diameters].
 PACKING_SLAB = 1.0
 #: Collision: the grains start this fraction of t_c × closing speed apart, and the run lasts
@@ -187,6 +191,16 @@ def dump_columns(scene: Scene) -> list[str]:
     return [c for c in DUMP_COLUMNS if c in needed]
 
 
+def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
+    """Dump columns of the Janssen measurement: height, radius, the floor's vertical force and,
+    for each side wall, its normal and vertical (friction) force on each grain [N]."""
+    columns = ["z", "radius", "f_force_walls[3]"]
+    for wall in side_walls:
+        normal = 1 if wall["plane"] == "xplane" else 2
+        columns += [f"f_force_{wall['id']}[{normal}]", f"f_force_{wall['id']}[3]"]
+    return columns
+
+
 def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
     """Steps between two recycling operations: Beverloo's Q (literature C, k) × chunk ≤
     RECYCLE_FRACTION × N, and chunk ≤ MAX_CHUNK_TIME."""
@@ -247,6 +261,7 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
     if not geo.periodic_y:
         side_walls += [{"id": "wall_y0", "plane": "yplane", "position": 0.0},
                        {"id": "wall_y1", "plane": "yplane", "position": geo.width_y}]
+    janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
     seeds = primes_from(10_000 + scene.seed, 3 + n_chunks)
     ctx = _common(scene, contact, "box silo discharge")
     ctx.update(
@@ -278,6 +293,11 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         dump_every=max(1, round(interval / dt)),
         dump_region=dump_region,
         dump_file=DUMP_FILE,
+        janssen=scene.wants(Output.JANSSEN_STRESS),
+        janssen_file=JANSSEN_FILE,
+        janssen_columns=janssen_columns(side_walls),
+        janssen_steps=janssen_steps,
+        janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
     )
     return ctx
 
@@ -304,6 +324,8 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
     geo = scene.geometry
     waves = expected_waves(ctx["n_grains"], ctx["levels"], geo.width_x * geo.width_y, scene.material.diameter)
     before_opening = waves * ctx["wave_steps"] + ctx["settle_steps"]  # an estimate: waves vary
+    if ctx["janssen"]:
+        before_opening += ctx["janssen_steps"]
     meta = {
         "kind": "silo",
         "time_step": dt,
@@ -314,6 +336,8 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
         "chunk_steps": ctx["chunk_steps"],
         "dump_columns": ctx["dump_columns"],
         "dump_every": ctx["dump_every"],
+        "janssen": ctx["janssen"],
+        "side_walls": [wall["id"] for wall in ctx["side_walls"]],
         "levels": ctx["levels"].__dict__,
         "processors": ctx["processors"],
     }

@@ -45,8 +45,6 @@ class LiggghtsEngine:
         geo = scene.geometry
         if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
             raise InputError(f"geometry.kind = '{geo.kind}': the liggghts engine runs silo and collision")
-        if scene.wants(Output.JANSSEN_STRESS):
-            raise InputError("outputs: 'janssen_stress' is not produced by the liggghts engine yet")
         mat = scene.material
         if mat.contact_model == "hertz" and mat.youngs_modulus < HERTZ_MIN_YOUNGS_MODULUS:
             raise InputError(
@@ -67,6 +65,9 @@ class LiggghtsEngine:
                 f"geometry.{field}: {n} grains would fill the box to packing {packing:.2f}; "
                 f"allowed at most {MAX_FILL_PACKING} (raise geometry.height = {geo.height:g} m)"
             )
+        if scene.wants(Output.JANSSEN_STRESS) and geo.periodic_x and geo.periodic_y:
+            raise InputError("outputs: 'janssen_stress' measures the side walls, but geometry.periodic_x and "
+                             "geometry.periodic_y are both true (no side wall left)")
         levels = geom.silo_levels(geo, d, n, FILL_PACKING, 1.0)
         if levels.recycle_top - levels.recycle_bottom < d:
             raise InputError(

@@ -17,18 +17,20 @@ import pandas as pd
 from orchestrator.analysis import figures
 from orchestrator.analysis.collision import measure_collision
 from orchestrator.analysis.discharge import block_average_rate, steady_window
+from orchestrator.analysis.janssen import grain_weight, load_balance, wall_stress_profile
 from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, PACKING_SLAB, Deck
+from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, JANSSEN_FILE, PACKING_SLAB, Deck
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.scene.derived import dem_contact
-from orchestrator.theory.silo import beverloo_flow_rate, hydraulic_diameter
+from orchestrator.theory.silo import (beverloo_flow_rate, equivalent_radius, fit_janssen_wall_stress,
+                                      hydraulic_diameter, janssen_coefficients)
 
 #: Default heights of the velocity profiles above the orifice [grain diameters].
 PROFILE_HEIGHTS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
@@ -111,6 +113,8 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
     if scene.wants(Output.FLOW_RATE):
         window_metrics, window = _flow_metrics(run, t_open)
         metrics.update(window_metrics)
+    if deck.meta["janssen"]:
+        metrics.update(analyse_janssen(scene, run, deck))
     if deck.meta["dump_columns"]:
         series = series if series is not None else reduce_dump(scene, run, deck)
         metrics.update(_particle_metrics(scene, run, series, t_open, window))
@@ -118,6 +122,72 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
                                           metrics.get("orifice_packing_fraction") or FILL_PACKING,
                                           g=scene.gravity))
     metrics["flow_rate_beverloo_literature"] = q_beverloo  # C = 0.58, k = 1.4: a yardstick, not a fit
+    return metrics
+
+
+def analyse_janssen(scene: Scene, run: RunDirectory, deck: Deck) -> dict[str, Any]:
+    """Load balance and σw(z) of the settled column (``work/janssen.dump``), Janssen's fit of σw(z)
+    for (σ_sat, λ), and the K and mobilised µw it implies (thesis 3.1-3.4)."""
+    geo = scene.geometry
+    assert isinstance(geo, SiloGeometry)
+    d, rho_s, g = scene.material.diameter, scene.material.density, scene.gravity
+    walls = deck.meta["side_walls"]
+    x_walls = [w for w in walls if w.startswith("wall_x")]
+    perimeter = len(x_walls) * geo.width_y + (len(walls) - len(x_walls)) * geo.width_x
+    area = geo.width_x * geo.width_y
+    snapshots = list(iter_dump(run.work / JANSSEN_FILE))
+    if not snapshots:
+        raise SolverError(f"no snapshot in work/{JANSSEN_FILE}: the Janssen measurement did not run")
+    top = max(float(np.max(s.column("z") + s.column("radius"))) for s in snapshots)
+    edges = np.arange(0.0, top + d, d)
+    profiles, floors, frictions, mobilised = [], [], [], []
+    for snap in snapshots:
+        weight = grain_weight(snap.column("radius"), rho_s, g)
+        normal = sum(np.abs(snap.data[:, snap.columns.index(name)]) for name in snap.columns
+                     if name.startswith("f_force_wall_") and not name.endswith("[3]"))
+        friction = sum(snap.column(f"f_force_{w}[3]") for w in walls)
+        profiles.append(wall_stress_profile(snap.column("z"), normal, edges, perimeter))
+        balance = load_balance(snap.column("f_force_walls[3]"), friction, weight)
+        floors.append(balance.floor)
+        frictions.append(balance.walls)
+        mobilised.append(float(np.sum(np.abs(friction)) / np.sum(normal)))
+    sigma_w = np.mean(profiles, axis=0)
+    sem = np.std(profiles, axis=0, ddof=1) / math.sqrt(len(profiles)) if len(profiles) > 1 else None
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    solid = float(np.sum(4 / 3 * math.pi * snapshots[-1].column("radius") ** 3))
+    rho_bulk = rho_s * solid / (area * top)
+    radius = equivalent_radius(area, perimeter)
+    run.write_table("janssen_wall_stress", pd.DataFrame({"z": centres, "sigma_w": sigma_w,
+                                                         "sigma_w_sem": sem if sem is not None else np.nan}))
+    metrics: dict[str, Any] = {
+        "janssen_snapshots": len(snapshots),
+        "janssen_floor_load_fraction": float(np.mean(floors)),
+        "janssen_wall_load_fraction": float(np.mean(frictions)),
+        "janssen_load_balance": float(np.mean(floors) + np.mean(frictions)),
+        # Σ|F_t| / Σ F_n over the wall contacts: Coulomb bounds it by µw
+        "janssen_wall_friction_mobilised": float(np.mean(mobilised)),
+        "janssen_fill_height_m": top,
+        "janssen_bulk_density": rho_bulk,
+        "janssen_equivalent_radius_m": radius,
+    }
+    # the bottom bin feels the floor's corner and the top one is partly empty: fit in between
+    fitted = (centres > d) & (centres < top - d)
+    try:
+        # unweighted: the scatter between bins is spatial (force chains), which the snapshot-to-
+        # snapshot SEM of a settled column does not see; the fit's errors come from the residuals
+        fit = fit_janssen_wall_stress(centres[fitted], sigma_w[fitted], top)
+    except (RuntimeError, ValueError) as exc:
+        metrics["janssen_fit_error"] = str(exc)
+        fit = None
+    if fit is not None:
+        K, mu_implied = janssen_coefficients(fit.params["sigma_sat"], fit.params["lam"], rho_bulk, radius, g)
+        metrics.update(
+            janssen_sigma_sat_pa=fit.params["sigma_sat"], janssen_sigma_sat_stderr_pa=fit.stderr["sigma_sat"],
+            janssen_length_m=fit.params["lam"], janssen_length_stderr_m=fit.stderr["lam"],
+            janssen_length_over_d=fit.params["lam"] / d, janssen_fit_chi2_reduced=fit.chi2_reduced,
+            janssen_K=K, janssen_mu_wall_implied=mu_implied,
+        )
+    run.save_figure("janssen_wall_stress", figures.janssen_figure(centres, sigma_w, sem, top, fit, d))
     return metrics
 
 

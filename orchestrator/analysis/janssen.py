@@ -45,6 +45,6 @@ def load_balance(floor_fz: ArrayLike, wall_fz: ArrayLike, weight: float) -> Load
     return LoadBalance(float(np.sum(floor_fz)) / weight, float(np.sum(wall_fz)) / weight)
 
 
-def grain_weight(radius: ArrayLike, density: float, g: float) -> float:
-    """Total weight [N] of spheres of ``radius`` [m] and ``density`` [kg/m³]."""
-    return float(np.sum(4.0 / 3.0 * math.pi * np.asarray(radius, dtype=float) ** 3) * density * g)
+def solid_volume(radius: ArrayLike) -> float:
+    """Total volume [m³] of spheres of ``radius`` [m] (times ρs g: the column's weight)."""
+    return float(np.sum(4.0 / 3.0 * math.pi * np.asarray(radius, dtype=float) ** 3))

@@ -191,14 +191,20 @@ def dump_columns(scene: Scene) -> list[str]:
     return [c for c in DUMP_COLUMNS if c in needed]
 
 
+#: Per-grain vertical force of the floor (and lid) mesh wall fix, stored with ``store_force yes``.
+FLOOR_FORCE_COLUMN = "f_force_walls[3]"
+
+
+def wall_force_columns(wall: dict[str, Any]) -> tuple[str, str]:
+    """Dump columns of a side wall's normal and vertical (friction) force on each grain [N]."""
+    normal = 1 if wall["plane"] == "xplane" else 2
+    return f"f_force_{wall['id']}[{normal}]", f"f_force_{wall['id']}[3]"
+
+
 def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
-    """Dump columns of the Janssen measurement: height, radius, the floor's vertical force and,
-    for each side wall, its normal and vertical (friction) force on each grain [N]."""
-    columns = ["z", "radius", "f_force_walls[3]"]
-    for wall in side_walls:
-        normal = 1 if wall["plane"] == "xplane" else 2
-        columns += [f"f_force_{wall['id']}[{normal}]", f"f_force_{wall['id']}[3]"]
-    return columns
+    """Dump columns of the Janssen measurement: height, radius, the floor's vertical force and
+    each side wall's :func:`wall_force_columns`."""
+    return ["z", "radius", FLOOR_FORCE_COLUMN] + [c for wall in side_walls for c in wall_force_columns(wall)]
 
 
 def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
@@ -256,11 +262,11 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         dump_region = (x0 - r, x1 + r, y0 - r, y1 + r, -r, PACKING_SLAB * d + r)
     side_walls = []
     if not geo.periodic_x:
-        side_walls += [{"id": "wall_x0", "plane": "xplane", "position": 0.0},
-                       {"id": "wall_x1", "plane": "xplane", "position": geo.width_x}]
+        side_walls += [{"id": "wall_x0", "plane": "xplane", "position": 0.0, "width": geo.width_y},
+                       {"id": "wall_x1", "plane": "xplane", "position": geo.width_x, "width": geo.width_y}]
     if not geo.periodic_y:
-        side_walls += [{"id": "wall_y0", "plane": "yplane", "position": 0.0},
-                       {"id": "wall_y1", "plane": "yplane", "position": geo.width_y}]
+        side_walls += [{"id": "wall_y0", "plane": "yplane", "position": 0.0, "width": geo.width_x},
+                       {"id": "wall_y1", "plane": "yplane", "position": geo.width_y, "width": geo.width_x}]
     janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
     seeds = primes_from(10_000 + scene.seed, 3 + n_chunks)
     ctx = _common(scene, contact, "box silo discharge")
@@ -337,7 +343,7 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
         "dump_columns": ctx["dump_columns"],
         "dump_every": ctx["dump_every"],
         "janssen": ctx["janssen"],
-        "side_walls": [wall["id"] for wall in ctx["side_walls"]],
+        "side_walls": ctx["side_walls"],  # id, plane, position and horizontal width [m] of each
         "levels": ctx["levels"].__dict__,
         "processors": ctx["processors"],
     }

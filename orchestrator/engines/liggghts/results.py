@@ -17,12 +17,13 @@ import pandas as pd
 from orchestrator.analysis import figures
 from orchestrator.analysis.collision import measure_collision
 from orchestrator.analysis.discharge import block_average_rate, steady_window
-from orchestrator.analysis.janssen import grain_weight, load_balance, wall_stress_profile
+from orchestrator.analysis.janssen import load_balance, solid_volume, wall_stress_profile
 from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, JANSSEN_FILE, PACKING_SLAB, Deck
+from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_FORCE_COLUMN, JANSSEN_FILE, PACKING_SLAB,
+                                              Deck, wall_force_columns)
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
@@ -131,39 +132,34 @@ def analyse_janssen(scene: Scene, run: RunDirectory, deck: Deck) -> dict[str, An
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     d, rho_s, g = scene.material.diameter, scene.material.density, scene.gravity
-    walls = deck.meta["side_walls"]
-    x_walls = [w for w in walls if w.startswith("wall_x")]
-    perimeter = len(x_walls) * geo.width_y + (len(walls) - len(x_walls)) * geo.width_x
+    walls = [wall_force_columns(wall) for wall in deck.meta["side_walls"]]  # (normal, vertical) columns
+    perimeter = sum(wall["width"] for wall in deck.meta["side_walls"])
     area = geo.width_x * geo.width_y
     snapshots = list(iter_dump(run.work / JANSSEN_FILE))
     if not snapshots:
         raise SolverError(f"no snapshot in work/{JANSSEN_FILE}: the Janssen measurement did not run")
     top = max(float(np.max(s.column("z") + s.column("radius"))) for s in snapshots)
     edges = np.arange(0.0, top + d, d)
-    profiles, floors, frictions, mobilised = [], [], [], []
+    profiles, balances, mobilised = [], [], []
     for snap in snapshots:
-        weight = grain_weight(snap.column("radius"), rho_s, g)
-        normal = sum(np.abs(snap.data[:, snap.columns.index(name)]) for name in snap.columns
-                     if name.startswith("f_force_wall_") and not name.endswith("[3]"))
-        friction = sum(snap.column(f"f_force_{w}[3]") for w in walls)
+        weight = solid_volume(snap.column("radius")) * rho_s * g
+        normal = sum(np.abs(snap.column(n)) for n, _ in walls)
+        friction = sum(snap.column(v) for _, v in walls)
         profiles.append(wall_stress_profile(snap.column("z"), normal, edges, perimeter))
-        balance = load_balance(snap.column("f_force_walls[3]"), friction, weight)
-        floors.append(balance.floor)
-        frictions.append(balance.walls)
+        balances.append(load_balance(snap.column(FLOOR_FORCE_COLUMN), friction, weight))
         mobilised.append(float(np.sum(np.abs(friction)) / np.sum(normal)))
     sigma_w = np.mean(profiles, axis=0)
     sem = np.std(profiles, axis=0, ddof=1) / math.sqrt(len(profiles)) if len(profiles) > 1 else None
     centres = 0.5 * (edges[1:] + edges[:-1])
-    solid = float(np.sum(4 / 3 * math.pi * snapshots[-1].column("radius") ** 3))
-    rho_bulk = rho_s * solid / (area * top)
+    rho_bulk = rho_s * solid_volume(snapshots[-1].column("radius")) / (area * top)
     radius = equivalent_radius(area, perimeter)
     run.write_table("janssen_wall_stress", pd.DataFrame({"z": centres, "sigma_w": sigma_w,
                                                          "sigma_w_sem": sem if sem is not None else np.nan}))
     metrics: dict[str, Any] = {
         "janssen_snapshots": len(snapshots),
-        "janssen_floor_load_fraction": float(np.mean(floors)),
-        "janssen_wall_load_fraction": float(np.mean(frictions)),
-        "janssen_load_balance": float(np.mean(floors) + np.mean(frictions)),
+        "janssen_floor_load_fraction": float(np.mean([b.floor for b in balances])),
+        "janssen_wall_load_fraction": float(np.mean([b.walls for b in balances])),
+        "janssen_load_balance": float(np.mean([b.total for b in balances])),
         # Σ|F_t| / Σ F_n over the wall contacts: Coulomb bounds it by µw
         "janssen_wall_friction_mobilised": float(np.mean(mobilised)),
         "janssen_fill_height_m": top,

@@ -47,33 +47,35 @@ def fig_5_2(out: Path) -> Path:
 def fig_5_3(out: Path) -> Path:
     """Λ_c versus α for several ε, linear and log-log (slope 1/2)."""
     alpha = np.logspace(-2, 0, 60)
-    fig, (lin, log) = plt.subplots(1, 2, figsize=(10, 4.2))
-    for eps in (0.01, 0.02, 0.05, 0.1):
-        lam = [critical_lambda(eps, a) for a in alpha]
-        for ax in (lin, log):
-            ax.plot(alpha, lam, label=rf"$\varepsilon = {eps:g}$")
-    log.plot(alpha, lambda_c_power_law(0.01, alpha), "k--", lw=0.8,
-             label=r"$2.2\sqrt{\alpha/\varepsilon}$, $\varepsilon=0.01$")
-    log.set(xscale="log", yscale="log")
-    for ax, title in ((lin, "(a)"), (log, "(b)")):
-        ax.set(xlabel=r"$\alpha$", ylabel=r"$\Lambda_c$", title=f"Fig. 5.3 {title}")
-        ax.legend(fontsize=8)
+    curves = {rf"$\varepsilon = {eps:g}$": [critical_lambda(eps, a) for a in alpha] for eps in (0.01, 0.02, 0.05, 0.1)}
+    reference = (lambda_c_power_law(0.01, alpha), r"$2.2\sqrt{\alpha/\varepsilon}$, $\varepsilon=0.01$")
+    fig = _lambda_c_panels(alpha, curves, r"$\alpha$", "Fig. 5.3", reference)
     return _save(fig, out / "fig5_3_lambda_c_vs_alpha.png")
 
 
 def fig_5_4(out: Path) -> Path:
     """Λ_c versus 1/ε for several α, linear and log-log (slope 1/2)."""
     inv_eps = np.logspace(0, 2, 60)
-    fig, (lin, log) = plt.subplots(1, 2, figsize=(10, 4.2))
-    for alpha in (0.01, 0.05, 0.1, 0.5):
-        lam = [critical_lambda(1.0 / x, alpha) for x in inv_eps]
-        for ax in (lin, log):
-            ax.plot(inv_eps, lam, label=rf"$\alpha = {alpha:g}$")
-    log.set(xscale="log", yscale="log")
-    for ax, title in ((lin, "(a)"), (log, "(b)")):
-        ax.set(xlabel=r"$1/\varepsilon$", ylabel=r"$\Lambda_c$", title=f"Fig. 5.4 {title}")
-        ax.legend(fontsize=8)
+    curves = {rf"$\alpha = {alpha:g}$": [critical_lambda(1.0 / x, alpha) for x in inv_eps]
+              for alpha in (0.01, 0.05, 0.1, 0.5)}
+    fig = _lambda_c_panels(inv_eps, curves, r"$1/\varepsilon$", "Fig. 5.4")
     return _save(fig, out / "fig5_4_lambda_c_vs_inv_eps.png")
+
+
+def _lambda_c_panels(x: np.ndarray, curves: dict[str, list[float]], xlabel: str, figure: str,
+                     reference: tuple[np.ndarray, str] | None = None) -> plt.Figure:
+    """Λ_c curves against ``x``, (a) linear and (b) log-log, with an optional dashed reference on (b)."""
+    fig, (lin, log) = plt.subplots(1, 2, figsize=(10, 4.2))
+    for label, lam in curves.items():
+        for ax in (lin, log):
+            ax.plot(x, lam, label=label)
+    if reference is not None:
+        log.plot(x, reference[0], "k--", lw=0.8, label=reference[1])
+    log.set(xscale="log", yscale="log")
+    for ax, panel in ((lin, "(a)"), (log, "(b)")):
+        ax.set(xlabel=xlabel, ylabel=r"$\Lambda_c$", title=f"{figure} {panel}")
+        ax.legend(fontsize=8)
+    return fig
 
 
 def fig_5_5(out: Path) -> Path:

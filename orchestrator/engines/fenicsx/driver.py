@@ -42,6 +42,19 @@ def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[st
     return str(run.work / "fields.xdmf")
 
 
+def _timed_solve(solve: Any, problem: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:
+    """``solve(problem, comm, fields_path=...)`` and its wall time [s]."""
+    t0 = time.perf_counter()
+    result = solve(problem, comm, fields_path=_fields_path(scene, run, comm))
+    return result, time.perf_counter() - t0
+
+
+def _require_finite(what: str, *arrays: np.ndarray) -> None:
+    """A SolverError before anything is written if ``what`` holds NaN or inf."""
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise SolverError(f"{what} has non-finite values; nothing written")
+
+
 def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
     """Iteration counts, residuals and timing common to every solve."""
     final = [r for r in history.records if r.converged][-1]
@@ -63,11 +76,8 @@ def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
 
 def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     problem = setup.channel_1d(scene)
-    t0 = time.perf_counter()
-    result = channel1d.solve(problem, comm, fields_path=_fields_path(scene, run, comm))
-    wall = time.perf_counter() - t0
-    if not (np.all(np.isfinite(result.u)) and np.all(np.isfinite(result.shear_rate))):
-        raise SolverError("the converged solution has non-finite values; nothing written")
+    result, wall = _timed_solve(channel1d.solve, problem, scene, run, comm)
+    _require_finite("the converged solution", result.u, result.shear_rate)
 
     groups = channel_groups(scene)
     num = scene.numerics
@@ -141,11 +151,8 @@ def _poiseuille_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1
 def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     """The 2-D inlet channel: time loop, outlet profile (profile.csv, figure), balances."""
     problem = setup.channel_2d(scene)
-    t0 = time.perf_counter()
-    result = channel2d.solve(problem, comm, fields_path=_fields_path(scene, run, comm))
-    wall = time.perf_counter() - t0
-    if not (np.all(np.isfinite(result.u_outlet)) and np.all(np.isfinite(result.u_probe))):
-        raise SolverError("the outlet profile has non-finite values; nothing written")
+    result, wall = _timed_solve(channel2d.solve, problem, scene, run, comm)
+    _require_finite("the outlet profile", result.u_outlet, result.u_probe)
     num = scene.numerics
     metrics: dict[str, Any] = {
         **channel_groups(scene), "flow": "inlet", "engine": "fenicsx",

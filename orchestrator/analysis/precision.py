@@ -1,0 +1,166 @@
+"""How precisely is a discharge rate known? Batch means sized by the correlation time.
+
+A discharge run samples the cumulative count N(t) of grains through the counting plane at a
+uniform interval Δt. Its increments give a series of sampled rates r_i = ΔN_i / Δt whose mean over
+the steady window is Q. The r_i are correlated (grains leave in bursts as arches form and break),
+so the naive error σ/√n is too small; batch means fix that only if each batch is much longer than
+the correlation time (Schmeiser 1982; Alexopoulos & Seila 1998).
+
+The method, step by step (docs/precision.md):
+
+1. the statistical inefficiency g = 1 + 2 Σ_k (1 - k/n) C(k) of the r_i (the number of samples
+   per independent one; Chodera 2016's estimator, as implemented by ``kim-convergence``);
+2. batches of m = ⌈BATCH_OVER_INEFFICIENCY · g⌉ samples: the lag-1 correlation of adjacent batch
+   means is then about g / (2m) = 5 %, so the batch-means variance is within ~10 % of the truth;
+3. at least MIN_BATCHES batches (fewer: the precision is not known yet), at most MAX_BATCHES
+   (more data: longer batches, fewer but more independent);
+4. Q = mean of the batch means, 95 % half-width t_{0.975, B-1} s_B / √B (Student, B - 1 dof).
+
+The same estimate serves the stopping rule of a run with a target precision and the interval that
+the run reports, so the run stops exactly when the interval it reports reaches the target.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import stats
+
+#: Batch length in units of the statistical inefficiency g (see the module docstring, step 2).
+BATCH_OVER_INEFFICIENCY = 10.0
+#: Fewest and most batches (Schmeiser 1982 recommends 10 to 30).
+MIN_BATCHES = 10
+MAX_BATCHES = 30
+#: Confidence level of the reported interval.
+CONFIDENCE = 0.95
+
+
+@dataclass(frozen=True)
+class BatchMeans:
+    """Mean of a correlated series with its confidence half-width, from correlation-sized batches.
+
+    Attributes
+    ----------
+    mean : float
+        Mean of the series (for sampled rates: Q, in grains/s or kg/s).
+    ci95 : float
+        Half-width of the 95 % confidence interval of ``mean``, same unit; ``inf`` when the
+        series holds fewer than :data:`MIN_BATCHES` decorrelated batches.
+    batches : int
+        Number of batches B used (0 when the precision is not known yet).
+    batch_size : int
+        Samples per batch m.
+    inefficiency : float
+        Statistical inefficiency g of the series (samples per independent sample, ≥ 1).
+    samples : int
+        Samples n in the series.
+    """
+
+    mean: float
+    ci95: float
+    batches: int
+    batch_size: int
+    inefficiency: float
+    samples: int
+
+    @property
+    def relative_ci95(self) -> float:
+        """Half-width over the mean (``inf`` for a zero mean or an unknown interval)."""
+        return abs(self.ci95 / self.mean) if self.mean != 0 and math.isfinite(self.ci95) else math.inf
+
+    @property
+    def known(self) -> bool:
+        """Whether there were enough decorrelated batches to state an interval."""
+        return self.batches >= MIN_BATCHES
+
+
+def statistical_inefficiency(series: ArrayLike) -> float:
+    """Statistical inefficiency g = 1 + 2τ of a series (≥ 1; kim-convergence's estimator).
+
+    Parameters
+    ----------
+    series : array_like, 1-D
+        Equally spaced samples (at least 4).
+
+    Returns
+    -------
+    float
+        g: the variance of the mean is g σ²/n. A constant series gives n (no information).
+    """
+    from kim_convergence import statistical_inefficiency as _g  # imported when used: ~0.3 s
+
+    x = np.asarray(series, dtype=float)
+    if x.size < 4:
+        raise ValueError(f"statistical inefficiency needs at least 4 samples, got {x.size}")
+    return max(1.0, float(_g(x)))
+
+
+def batch_means(series: ArrayLike, confidence: float = CONFIDENCE) -> BatchMeans:
+    """Mean and confidence half-width of a correlated series by correlation-sized batch means.
+
+    Parameters
+    ----------
+    series : array_like, 1-D
+        Equally spaced samples of a stationary quantity (e.g. sampled discharge rates).
+    confidence : float
+        Confidence level of the interval, in (0, 1).
+
+    Returns
+    -------
+    BatchMeans
+        With ``ci95 = inf`` and ``batches = 0`` when fewer than :data:`MIN_BATCHES` batches of
+        ⌈10 g⌉ samples fit in the series: the series is too short to state its precision. The
+        first samples that do not fill a whole batch are left out (the most recent are kept).
+
+    Raises
+    ------
+    ValueError
+        If ``confidence`` is not in (0, 1) or the series has fewer than 4 samples.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence = {confidence}: must be in (0, 1)")
+    x = np.asarray(series, dtype=float)
+    g = statistical_inefficiency(x)
+    n = x.size
+    size = max(1, math.ceil(BATCH_OVER_INEFFICIENCY * g))
+    count = n // size
+    if count < MIN_BATCHES:
+        return BatchMeans(float(x.mean()), math.inf, 0, size, g, n)
+    if count > MAX_BATCHES:
+        count = MAX_BATCHES
+        size = n // count
+    means = x[n - count * size:].reshape(count, size).mean(axis=1)
+    half = float(stats.t.ppf(0.5 + confidence / 2, count - 1) * means.std(ddof=1) / math.sqrt(count))
+    return BatchMeans(float(means.mean()), half, count, size, g, n)
+
+
+def sampled_rates(t: ArrayLike, count: ArrayLike, start: float = -math.inf,
+                  end: float = math.inf) -> NDArray[np.float64]:
+    """Rates ΔN/Δt [1/s] between consecutive samples of a cumulative count inside [start, end].
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times [s], increasing and equally spaced (to 1 %).
+    count : array_like
+        Cumulative count (or mass [kg]) at ``t``.
+    start, end : float
+        Window [s]; the rates of the intervals lying wholly inside it are returned.
+
+    Raises
+    ------
+    ValueError
+        If the samples are not increasing or not equally spaced (batch means would weight
+        unequal intervals equally).
+    """
+    t = np.asarray(t, dtype=float)
+    count = np.asarray(count, dtype=float)
+    inside = (t >= start) & (t <= end)
+    t, count = t[inside], count[inside]
+    dt = np.diff(t)
+    if dt.size and (np.any(dt <= 0) or np.ptp(dt) > 0.01 * np.mean(dt)):
+        raise ValueError("the flow record's sample times must increase at a uniform interval")
+    return np.diff(count) / dt

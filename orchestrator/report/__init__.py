@@ -22,7 +22,8 @@ from orchestrator.errors import InputError
 from orchestrator.figures import plt, profile_figure
 from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
 from orchestrator.scene import Scene, scene_from_dict
-from orchestrator.scene.derived import channel_groups, mu_i_rheology
+from orchestrator.scene.derived import semi_analytic_reference
+from orchestrator.theory.errors import DomainError
 
 #: metrics shown in the summary table when present, in this order
 KEY_METRICS = (
@@ -96,20 +97,14 @@ def _channel_comparisons(records: list[RunRecord]) -> dict[str, Any]:
 
 
 def _semi_analytic(scene: Scene) -> Optional[tuple[np.ndarray, np.ndarray]]:
-    from orchestrator.theory.couette import solve_couette
-    from orchestrator.theory.errors import DomainError
-    from orchestrator.theory.poiseuille import solve_poiseuille
-
-    groups = channel_groups(scene)
+    """The primary semi-analytic profile of a Couette/Poiseuille scene; None outside its domain."""
+    if scene.geometry.flow not in ("couette", "poiseuille"):
+        return None
     y = np.linspace(0.0, 1.0, 401)
     try:
-        if scene.geometry.flow == "couette":
-            return y, solve_couette(groups["lambda"], groups["eps"], groups["alpha"], mu_i_rheology(scene)).velocity(y)
-        if scene.geometry.flow == "poiseuille":
-            return y, solve_poiseuille(groups["beta"], groups["lambda"], "consistent", mu_i_rheology(scene)).velocity(y)
+        return y, semi_analytic_reference(scene).primary.velocity(y)
     except DomainError:
         return None
-    return None
 
 
 def _silo_comparison(records: list[RunRecord]):

@@ -18,6 +18,7 @@ from orchestrator.theory.contact import (
     normal_stiffness_damping,
     particle_mass,
 )
+from orchestrator.theory.channel import ChannelReference, channel_reference
 from orchestrator.theory.couette import couette_groups
 from orchestrator.theory.poiseuille import poiseuille_groups
 from orchestrator.theory.rheology import MuIRheology
@@ -46,6 +47,15 @@ def channel_groups(scene: Scene) -> dict[str, float]:
         pgroups = poiseuille_groups(geo.height, d, geo.pressure_gradient, geo.pressure, phi)
         return {"lambda": pgroups.lam, "beta": pgroups.beta, "phi": phi}
     return {"lambda": geo.height / d, "phi": phi}
+
+
+def semi_analytic_reference(scene: Scene) -> ChannelReference:
+    """The semi-analytic solution(s) of a Couette or Poiseuille channel scene (§5.3, §5.4), from its
+    groups and µ(I) parameters; raises :class:`~orchestrator.theory.DomainError` outside their domain."""
+    groups = channel_groups(scene)
+    return channel_reference(scene.geometry.flow, groups["lambda"], eps=groups.get("eps", 0.0),
+                             alpha=groups.get("alpha"), beta=groups.get("beta"),
+                             rheology=mu_i_rheology(scene))
 
 
 # --------------------------------------------------------------------------- DEM contacts

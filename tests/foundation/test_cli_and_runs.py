@@ -146,3 +146,17 @@ def test_validate_shows_derived_groups_without_running(tmp_path):
     assert out["derived"]["eps"] == pytest.approx(0.6 * 2500 * 9.81 * 5e-4 / 1000)
     assert out["derived"]["alpha"] == pytest.approx(0.1 / (1000 / 2500) ** 0.5)
     assert out["run_dir_name"].startswith("couette_analytic-") and not list(tmp_path.iterdir())
+
+
+def test_analytic_poiseuille_names_its_variants_like_the_fenicsx_engine(tmp_path):
+    """One set of reference names (orchestrator.theory.channel): β = 1 is beyond the thesis
+    variant's asymptote, so it is 'thesis_undefined', as the fenicsx engine reports it."""
+    res = grainflow("run", str(SCENES / "poiseuille_analytic.toml"), "--out", str(tmp_path), "--json",
+                    cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert "beta = 1.0 is outside" in out["thesis_undefined"] and "u_max_thesis" not in out
+    assert out["flows_consistent"] is True and out["u_max"] == out["u_max_consistent"] > 0.0
+    profile = pd.read_csv(Path(out["run_dir"]) / "profile.csv")
+    assert profile["u"].max() == pytest.approx(out["u_max"], rel=1e-6)
+    assert not (Path(out["run_dir"]) / "profile_thesis.csv").exists()

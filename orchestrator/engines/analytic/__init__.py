@@ -1,7 +1,8 @@
 """The ``analytic`` engine: the semi-analytic steady channel profiles of thesis chapter 5.
 
 It writes what a solver would (``profile.csv`` with dimensionless ``y``, ``u``; metrics; a figure),
-so a report compares DOLFINx, DEM and theory through one format.
+so a report compares DOLFINx, DEM and theory through one format. The solutions and the names of
+their metrics come from :func:`orchestrator.scene.derived.semi_analytic_reference`.
 """
 
 from __future__ import annotations
@@ -16,10 +17,9 @@ from orchestrator.errors import InputError
 from orchestrator.figures import profile_figure
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import Output, Scene
-from orchestrator.scene.derived import channel_groups, mu_i_rheology
+from orchestrator.scene.derived import channel_groups, semi_analytic_reference
+from orchestrator.theory.channel import ChannelReference
 from orchestrator.theory.errors import DomainError
-from orchestrator.theory.couette import solve_couette
-from orchestrator.theory.poiseuille import solve_poiseuille
 
 #: sample points across the channel (the closed forms are exact, so this only sets plot density)
 PROFILE_POINTS = 401
@@ -39,51 +39,38 @@ class AnalyticEngine:
             )
         if scene.rheology.model != "mu_i":
             raise InputError("rheology.model = 'newtonian': the analytic engine solves µ(I) profiles")
+        self._reference(scene)
+
+    @staticmethod
+    def _reference(scene: Scene) -> ChannelReference:
         try:
-            self._solve(scene)
+            reference = semi_analytic_reference(scene)
+            reference.primary  # noqa: B018  (raises when the consistent variant is undefined)
         except DomainError as exc:
             raise InputError(f"scene outside the semi-analytic domain: {exc}") from None
-
-    def _solve(self, scene: Scene) -> tuple[dict[str, float], dict[str, Any]]:
-        groups = channel_groups(scene)
-        rheology = mu_i_rheology(scene)
-        if scene.geometry.flow == "couette":
-            sol = solve_couette(groups["lambda"], groups["eps"], groups["alpha"], rheology)
-            return groups, {"couette": sol}
-        solutions: dict[str, Any] = {
-            "consistent": solve_poiseuille(groups["beta"], groups["lambda"], "consistent", rheology)
-        }
-        try:  # the thesis variant only exists below its asymptote β = sqrt(2(µ2 - µs))
-            solutions["thesis"] = solve_poiseuille(groups["beta"], groups["lambda"], "thesis", rheology)
-        except DomainError as exc:
-            solutions["thesis_undefined"] = str(exc)
-        return groups, solutions
+        return reference
 
     def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
-        groups, solutions = self._solve(scene)
+        reference = self._reference(scene)
         y = np.linspace(0.0, 1.0, PROFILE_POINTS)
-        metrics: dict[str, Any] = {**groups, "flow": scene.geometry.flow}
-        if "couette" in solutions:
-            sol = solutions["couette"]
-            profile = pd.DataFrame({"y": y, "u": sol.velocity(y), "shear_rate": sol.shear_rate(y)})
-            metrics.update(lambda_c=sol.lambda_c, static_height=sol.static_height, k1=sol.k1)
-            curves = {"semi-analytic": profile}
+        metrics: dict[str, Any] = {**channel_groups(scene), "flow": scene.geometry.flow,
+                                   **reference.metrics()}
+        primary = reference.primary
+        profile = pd.DataFrame({"y": y, "u": primary.velocity(y), "shear_rate": primary.shear_rate(y)})
+        # this engine's own result is the reference: report it under the names solvers use too
+        if reference.couette is not None:
+            metrics.update(k1=primary.k1, static_height=primary.static_height, lambda_c=primary.lambda_c)
         else:
-            curves = {}
-            if "thesis_undefined" in solutions:
-                metrics["thesis_variant_undefined"] = solutions.pop("thesis_undefined")
-            for variant, sol in solutions.items():
-                curves[variant] = pd.DataFrame({"y": y, "u": sol.velocity(y)})
-                metrics[f"u_max_{variant}"] = sol.u_max
-                metrics[f"flows_{variant}"] = sol.flows
-                metrics[f"plug_half_width_{variant}"] = sol.plug_half_width
-            profile = curves["consistent"]
-            metrics.update(u_max=metrics["u_max_consistent"], flows=metrics["flows_consistent"])
+            metrics.update(u_max=primary.u_max, flows=primary.flows,
+                           plug_half_width=primary.plug_half_width)
         if scene.wants(Output.PROFILE):
             run.write_table("profile", profile, folder=None)
-            if "thesis" in curves:
-                run.write_table("profile_thesis", curves["thesis"], folder=None)
-            lines = {name: (c["y"].to_numpy(), c["u"].to_numpy()) for name, c in curves.items()}
+            if "thesis" in reference.poiseuille:
+                thesis = reference.poiseuille["thesis"]
+                run.write_table("profile_thesis", pd.DataFrame({"y": y, "u": thesis.velocity(y)}),
+                                folder=None)
+            lines = {("semi-analytic" if name == "couette" else name): (y, u)
+                     for name, u in reference.profiles(y).items()}
             run.save_figure("profile", profile_figure(scene.name, lines))
         options.progress(1.0, "done")
         return metrics

@@ -18,10 +18,8 @@ from orchestrator.figures import profile_figure
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.errors import SolverError
 from orchestrator.scene import Output, Scene
-from orchestrator.scene.derived import channel_groups, mu_i_rheology
-from orchestrator.theory.couette import solve_couette
-from orchestrator.theory.errors import DomainError
-from orchestrator.theory.poiseuille import solve_poiseuille
+from orchestrator.scene.derived import channel_groups, semi_analytic_reference
+from orchestrator.theory.channel import ChannelReference
 
 
 def run_scene(scene: Scene, run: RunDirectory, comm: MPI.Comm = MPI.COMM_WORLD) -> dict[str, Any]:
@@ -92,11 +90,12 @@ def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
         **solver_metrics(result.history, wall, comm),
     }
     curves = {"fenicsx": (result.y, result.u)}
-    rheology = mu_i_rheology(scene)
+    reference = semi_analytic_reference(scene)
+    metrics.update(reference.metrics())
     if problem.flow == "couette":
-        metrics.update(_couette_metrics(problem, result, rheology, curves))
+        metrics.update(_couette_metrics(problem, result, reference, curves))
     else:
-        metrics.update(_poiseuille_metrics(problem, result, rheology, curves))
+        metrics.update(_poiseuille_metrics(result, reference, curves))
     if comm.rank == 0:
         profile = pd.DataFrame({"y": result.y, "u": result.u, "shear_rate": result.shear_rate})
         if scene.wants(Output.PROFILE):
@@ -108,41 +107,33 @@ def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
 
 
 def _couette_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1DResult,
-                     rheology: Any, curves: dict) -> dict[str, Any]:
-    exact = solve_couette(problem.lam, problem.eps, problem.drive, rheology)
-    reference = exact.velocity(result.y)
-    curves["semi-analytic"] = (result.y, reference)
+                     reference: ChannelReference, curves: dict) -> dict[str, Any]:
+    """The solver's k1, static height and Λ_c, and their distance to the reference."""
+    exact = reference.couette
+    profile = exact.velocity(result.y)
+    curves["semi-analytic"] = (result.y, profile)
     height = channel1d.static_height(result.y, result.shear_rate)
-    lam_c = channel1d.lambda_c_from_stress(result.shear_stress, problem.eps, rheology.mu_s)
+    lam_c = channel1d.lambda_c_from_stress(result.shear_stress, problem.eps, exact.rheology.mu_s)
     return {
-        "l2_error": channel1d.relative_l2(result.y, result.u, reference),
-        "k1": result.shear_stress, "k1_semi_analytic": exact.k1,
-        "static_height": height, "static_height_semi_analytic": exact.static_height,
+        "l2_error": channel1d.relative_l2(result.y, result.u, profile),
+        "k1": result.shear_stress, "static_height": height,
         "static_height_error_cells": abs(height - exact.static_height) * problem.cells,
         # k1 = µs(1 + εΛ_c) holds only when a static layer exists (Λ >= Λ_c)
         "lambda_c": lam_c if height > 0.0 else None,
-        "lambda_c_semi_analytic": exact.lambda_c,
     }
 
 
-def _poiseuille_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1DResult,
-                        rheology: Any, curves: dict) -> dict[str, Any]:
+def _poiseuille_metrics(result: channel1d.Channel1DResult, reference: ChannelReference,
+                        curves: dict) -> dict[str, Any]:
+    """The solver's u_max and plug, and their distance to each defined variant that flows."""
     u_max = float(np.max(result.u))
     metrics: dict[str, Any] = {"u_max": u_max,
                                "plug_half_width": channel1d.plug_half_width(result.y, result.shear_rate)}
-    for variant in ("consistent", "thesis"):
-        try:
-            exact = solve_poiseuille(problem.drive, problem.lam, variant, rheology)
-        except DomainError as exc:
-            metrics[f"{variant}_undefined"] = str(exc)
-            continue
-        reference = exact.velocity(result.y)
-        curves[f"semi-analytic ({variant})"] = (result.y, reference)
-        metrics[f"u_max_{variant}"] = exact.u_max
-        metrics[f"plug_half_width_{variant}"] = exact.plug_half_width
-        metrics[f"flows_{variant}"] = exact.flows
+    for variant, exact in reference.poiseuille.items():
+        profile = exact.velocity(result.y)
+        curves[f"semi-analytic ({variant})"] = (result.y, profile)
         if exact.flows:
-            metrics[f"l2_error_{variant}"] = channel1d.relative_l2(result.y, result.u, reference)
+            metrics[f"l2_error_{variant}"] = channel1d.relative_l2(result.y, result.u, profile)
             metrics[f"u_max_rel_diff_{variant}"] = (u_max - exact.u_max) / exact.u_max
     metrics["l2_error"] = metrics.get("l2_error_consistent")
     return metrics

@@ -15,11 +15,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from orchestrator.analysis.channel import relative_l2
 from orchestrator.engines.fenicsx import channel1d
-from orchestrator.engines.fenicsx.forms import MuI
+from orchestrator.engines.fenicsx.forms import MuIClosure
 from orchestrator.figures import plt
-from orchestrator.theory.couette import critical_lambda, solve_couette
-from orchestrator.theory.poiseuille import solve_poiseuille
+from orchestrator.theory.channel import channel_reference
+from orchestrator.theory.couette import critical_lambda
 from orchestrator.theory.rheology import MuIRheology
 
 RHEOLOGY = MuIRheology()
@@ -36,30 +37,29 @@ def case(flow: str, cells: int, degree: int, delta: float) -> channel1d.Channel1
         lam, eps, drive = LAM_P, 0.0, BETA
     r = RHEOLOGY
     return channel1d.Channel1D(flow=flow, lam=lam, eps=eps, drive=drive,
-                               mu=MuI(r.mu_s, r.mu_2, r.I0, drive / lam), cells=cells,
-                               degree=degree, mixed=True, thesis=False, regularisation="sqrt",
-                               target=delta, start=1.0, factor=10.0, rtol=1e-10,
+                               closure=MuIClosure(r.mu_s, r.mu_2, r.I0, drive / lam, "sqrt", delta),
+                               cells=cells, degree=degree, mixed=True, drop_grad_eta=False, start=1.0, factor=10.0, rtol=1e-10,
                                max_iterations=100, pressure_floor=1e-3)
 
 
-def reference(flow: str, setup: channel1d.Channel1D, y: np.ndarray) -> np.ndarray:
+def reference(flow: str, spec: channel1d.Channel1D, y: np.ndarray) -> np.ndarray:
     if flow == "couette":
-        return solve_couette(setup.lam, setup.eps, setup.drive, RHEOLOGY).velocity(y)
-    return solve_poiseuille(setup.drive, setup.lam, "consistent", RHEOLOGY).velocity(y)
+        return channel_reference(flow, spec.lam, eps=spec.eps, alpha=spec.drive, rheology=RHEOLOGY).primary.velocity(y)
+    return channel_reference(flow, spec.lam, beta=spec.drive, rheology=RHEOLOGY).primary.velocity(y)
 
 
 def measure(flow: str, cells: int, degree: int, delta: float) -> dict:
-    setup = case(flow, cells, degree, delta)
+    spec = case(flow, cells, degree, delta)
     channel1d.solve(case(flow, 4, degree, 1.0))  # JIT-compile the forms outside the timing
     t0 = time.perf_counter()
     try:
-        result = channel1d.solve(setup)
+        result = channel1d.solve(spec)
     except Exception as exc:  # a failed point is a result of the bench, not a crash
         return {"flow": flow, "cells": cells, "degree": degree, "delta": delta, "converged": False,
                 "error": np.nan, "newton_iterations": np.nan, "wall_time": time.perf_counter() - t0,
                 "note": type(exc).__name__}
     wall = time.perf_counter() - t0
-    err = channel1d.relative_l2(result.y, result.u, reference(flow, setup, result.y))
+    err = relative_l2(result.y, result.u, reference(flow, spec, result.y))
     return {"flow": flow, "cells": cells, "degree": degree, "delta": delta, "converged": True,
             "error": err, "newton_iterations": result.history.newton_iterations,
             "wall_time": wall, "note": ""}

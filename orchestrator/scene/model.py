@@ -191,8 +191,8 @@ class Regularisation(_Strict):
     ``delta`` and ``gamma_min`` are dimensionless, in units of the flow's shear-rate scale.
     """
 
-    kind: Literal["sqrt", "floor", "clip", "partial"] = Field(
-        "sqrt", description="sqrt(|γ̇|²+δ²), floor |γ̇| ≥ γ_min, η clipping, or Barker–Gray partial"
+    kind: Literal["sqrt", "floor", "clip"] = Field(
+        "sqrt", description="sqrt(|γ̇|²+δ²), floor |γ̇| ≥ γ_min, or η clipping at eta_max"
     )
     delta: _bounded(0.0, 10.0, lo_open=True) = Field(1e-6, description="δ of the sqrt form (final value)")
     gamma_min: _bounded(0.0, 10.0, lo_open=True) = Field(1e-5, description="γ_min of the floor form")
@@ -226,9 +226,6 @@ class Numerics(_Strict):
     )
     element_degree: Annotated[int, Field(ge=1, le=4)] = Field(
         2, description="velocity degree k (Taylor–Hood Pk–Pk-1 in 2-D)"
-    )
-    reduction: Literal["1d", "2d"] = Field(
-        "1d", description="fully developed flows: 1-D cross-section or full 2-D domain"
     )
     stress_divergence: Literal["full", "thesis"] = Field(
         "full", description="'thesis' drops ∇η as in eq. 4.8"

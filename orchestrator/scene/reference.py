@@ -70,6 +70,30 @@ def _metadata(info: Any) -> list[Any]:
     return found
 
 
+#: how ``--set`` parses its values (orchestrator.scene.loading.apply_overrides)
+_OVERRIDES = [
+    "## Overriding fields on the command line (`--set`)",
+    "",
+    "`grainflow run`, `validate` and `deck` take `--set dotted.key=value`, repeatable, applied in",
+    "order before validation (so an override is checked like the file). The value is read as a TOML",
+    "literal; anything that is not one is taken as a bare string:",
+    "",
+    "| value | read as | example |",
+    "|---|---|---|",
+    "| number | int or float | `--set geometry.orifice_x=0.003`, `--set numerics.cells=128` |",
+    "| `true` / `false` | boolean | `--set geometry.periodic_y=true` |",
+    "| bare word | string | `--set engine=fenicsx` |",
+    "| `[...]` of quoted strings | list | `--set 'outputs=[\"profile\", \"fields\"]'` |",
+    "| `[...]` of numbers | list | `--set 'geometry.orifice_center=[0.003, 0.003]'` |",
+    "",
+    "A list replaces the whole list (there is no append): `effects`, `outputs` are given in full.",
+    "Inside a list, strings must be quoted (`[gravity]` is not TOML and is kept as the string",
+    "`'[gravity]'`, which validation then refuses); quote the whole argument for the shell.",
+    "Dotted keys create missing sections (`--set numerics.regularisation.delta=1e-8`).",
+    "",
+]
+
+
 def scene_reference_markdown() -> str:
     """Markdown tables of every scene field (type, default, meaning) and the effects/outputs rules."""
     lines = [
@@ -78,6 +102,7 @@ def scene_reference_markdown() -> str:
         "Generated from `orchestrator/scene/model.py` by `python -m orchestrator.scene.reference`;",
         "a test fails when this file and the model disagree. SI units throughout.",
         "",
+        *_OVERRIDES,
     ]
     for title, model in SECTIONS:
         lines += [f"## {title}", "", "| field | default | allowed | meaning |", "|---|---|---|---|"]

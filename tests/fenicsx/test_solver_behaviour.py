@@ -36,6 +36,21 @@ def test_floor_regularisation(run_scene) -> None:
     assert m["converged"] and abs(m["u_max_rel_diff_consistent"]) < 1e-2
 
 
+def test_clip_regularisation_solves_and_converges_as_eta_max_grows(run_scene) -> None:
+    """η = min(µ(I)P/|γ̇|, η_max) (kind = 'clip'): with η_max = 10 P0H/U the plug creeps, so it
+    shears almost everywhere (measured half-width 0.05 against µs/β² = 0.38, error 2.6 %); with
+    η_max = 1e3 the profile is the consistent one to the 32-cell mesh error (measured 0.34 %,
+    the floor and sqrt forms give the same) and the plug edge is within a cell."""
+    cells = 32
+    loose, tight = (run_scene(poiseuille_scene(1.0, reg_kind="clip", reg_eta_max=eta_max, cells=cells)).metrics
+                    for eta_max in (10.0, 1e3))
+    for m, eta_max in ((loose, 10.0), (tight, 1e3)):
+        assert m["converged"] and m["regularisation"] == "clip" and m["delta"] == 1.0 / eta_max
+    assert loose["l2_error"] > 1e-2 and loose["plug_half_width"] < 0.2
+    assert tight["l2_error"] < 1e-2 and abs(tight["u_max_rel_diff_consistent"]) < 1e-2
+    assert abs(tight["plug_half_width"] - tight["plug_half_width_consistent"]) <= 1.0 / cells
+
+
 def test_failure_is_a_solver_error_with_history_and_no_profile(run_scene, tmp_path) -> None:
     """The velocity-only form (η ~ 1/δ) cannot reach δ = 1e-8: SolverError, residuals in the log."""
     scene = poiseuille_scene(1.0, formulation="primal", reg_delta=1e-8, newton_max_iterations=30)
@@ -48,8 +63,9 @@ def test_failure_is_a_solver_error_with_history_and_no_profile(run_scene, tmp_pa
 
 
 @pytest.mark.parametrize("override, message", [
-    ({"reduction": "2d"}, "1-D cross-section"),
-    ({"reg_kind": "partial"}, "partial"),
+    # the scene offers only what an engine solves: no 2-D reduction, no partial regularisation
+    ({"reduction": "2d"}, "numerics.reduction: unknown key"),
+    ({"reg_kind": "partial"}, "kind = 'partial': Input should be 'sqrt', 'floor' or 'clip'"),
     ({"reg_kind": "clip"}, "eta_max"),
     ({"formulation": "mixed", "stress_divergence": "thesis"}, "primal"),
 ])

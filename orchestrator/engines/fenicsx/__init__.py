@@ -43,15 +43,15 @@ class FenicsxEngine:
 
     def check(self, scene: Scene) -> None:
         """InputError for anything the engine would refuse; MissingDependencyError without DOLFINx."""
-        from orchestrator.engines.fenicsx import setup
+        from orchestrator.engines.fenicsx import cases
 
         geo = scene.geometry
         if geo.kind != "channel":
             raise InputError(f"geometry.kind = '{geo.kind}': the fenicsx engine solves channels")
         if geo.flow == "inlet":
-            setup.channel_2d(scene)
+            cases.channel_2d(scene)
         else:
-            setup.channel_1d(scene)
+            cases.channel_1d(scene)
         _require_dolfinx()
 
     def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:

@@ -1,6 +1,6 @@
 """The thesis's 2-D inlet channel (§4.4, Figs 4.5–4.6) on Taylor–Hood P_k–P_{k-1}, in time.
 
-Dimensionless (see :func:`orchestrator.engines.fenicsx.setup.channel_2d`): x*, y* = x/H, y/H on
+Dimensionless (see :func:`orchestrator.engines.fenicsx.cases.channel_2d`): x*, y* = x/H, y/H on
 [0, L*] × [0, 1], u* = u/U_max, t* = t U_max/H, p* = p/P0. Boundaries:
 
 * inlet x* = 0: u* = (4 y*(1 - y*), 0), the parabola of maximum 1;
@@ -47,17 +47,16 @@ class Channel2D:
     cells_x: int
     cells_y: int
     degree: int                  # velocity degree k (pressure k - 1)
-    thesis: bool                 # drop ∇η (eq. 4.8)
+    drop_grad_eta: bool          # η∇²u instead of ∇·(2ηD) (the thesis's eq. 4.8)
     viscosity: Optional[float]   # Newtonian η* = µU/(HP0), None for µ(I)
-    mu: Optional[forms.MuI]      # µ(I) law and c = U d/(H sqrt(P0/ρs)), None for Newtonian
+    closure: Optional[forms.MuIClosure]  # µ(I), c = U d/(H sqrt(P0/ρs)), regularisation and the
+                                          # δ of the time steps; None for Newtonian
     density: float               # ρ* = φρs U²/P0; 0 without 'inertia'
     dt: float                    # time step in units of H/U
     steps: int
     ramp_time: float             # inflow ramp T in units of H/U (0: switched on at t = 0)
     output_every: int            # fields every this many steps (and at the last)
-    regularisation: str
-    target: float                # δ (or γ_min, 1/η_max) of the time steps
-    start: float                 # first continuation level of the first step
+    start: float                 # first continuation level of δ in the first step
     factor: float
     rtol: float
     max_iterations: int
@@ -85,12 +84,12 @@ class Channel2DResult:
 
 
 @dataclass
-class _Fields:
-    """The discrete problem and the pieces the time loop and the outputs need."""
+class _Discretised:
+    """The nonlinear problem of one time step and the pieces the time loop and the outputs need."""
 
     problem: NonlinearProblem
     w_old: Any
-    eps_reg: Any
+    delta: Any                   # the Constant the continuation lowers
     outputs: dict[str, Any]      # UFL expressions written as fields
     flux: tuple[Any, Any]        # (inlet, outlet) flux forms
     floor_area: Any              # form: area where the floor is active
@@ -144,39 +143,40 @@ def _velocity_bcs(W: Any, tags: Any) -> tuple[list[Any], Any]:
     return bcs, inflow
 
 
-def _build(setup: Channel2D, comm: MPI.Comm) -> _Fields:
-    mesh = compat.create_rectangle(comm, ((0.0, 0.0), (setup.length, 1.0)), (setup.cells_x, setup.cells_y))
-    W = compat.mixed_space(mesh, [("Lagrange", setup.degree, (2,)), ("Lagrange", setup.degree - 1, ())])
+def discretise(case: Channel2D, comm: MPI.Comm) -> _Discretised:
+    """Taylor–Hood mesh and spaces, boundary conditions and the backward-Euler weak form of ``case``."""
+    mesh = compat.create_rectangle(comm, ((0.0, 0.0), (case.length, 1.0)), (case.cells_x, case.cells_y))
+    W = compat.mixed_space(mesh, [("Lagrange", case.degree, (2,)), ("Lagrange", case.degree - 1, ())])
     w, w_old = dolfinx.fem.Function(W), dolfinx.fem.Function(W)  # at rest
     u, p = ufl.split(w)
     u_old, _ = ufl.split(w_old)
     v, q = ufl.TestFunctions(W)
-    tags = _facet_tags(mesh, setup.length)
+    tags = _facet_tags(mesh, case.length)
     ds = ufl.Measure("ds", domain=mesh, subdomain_data=tags)
     # fixed quadrature: the nested sqrt/ratios of µ(I) would otherwise get an absurd degree
-    dx = ufl.dx(domain=mesh, metadata={"quadrature_degree": 2 * setup.degree + 2})
+    dx = ufl.dx(domain=mesh, metadata={"quadrature_degree": 2 * case.degree + 2})
     n = ufl.FacetNormal(mesh)
-    eps_reg = dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.start))
-    rate = ufl.sqrt(forms.rate_squared(u))
-    outputs: dict[str, Any] = {"u": u, "p": p, "shear_rate": rate}
-    pressure = forms.confining_pressure(p, setup.pressure_floor)
-    if setup.mu is None:
-        eta = dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.viscosity))
+    delta = dolfinx.fem.Constant(mesh, PETSc.ScalarType(case.start))
+    rate_sq = forms.rate_squared(u)
+    outputs: dict[str, Any] = {"u": u, "p": p, "shear_rate": ufl.sqrt(rate_sq)}
+    pressure = forms.confining_pressure(p, case.pressure_floor)
+    if case.closure is None:
+        eta = dolfinx.fem.Constant(mesh, PETSc.ScalarType(case.viscosity))
     else:
-        eta = forms.viscosity(u, pressure, mu=setup.mu, kind=setup.regularisation, eps_reg=eps_reg)
-        regularised = forms.regularised_rate(forms.rate_squared(u), setup.regularisation, eps_reg,
-                                             setup.mu, pressure)
-        outputs["I"] = setup.mu.inertial_number(regularised, pressure)
+        closure = case.closure.with_delta(delta)
+        eta = closure.viscosity(rate_sq, pressure)
+        outputs["I"] = closure.inertial_number(closure.regularised_rate(rate_sq, pressure), pressure)
     outputs["eta"] = eta * ufl.as_ufl(1.0)  # a Constant is not an interpolable expression
-    F = forms.stokes_like_2d(u, p, v, q, eta=eta, thesis=setup.thesis, n=n, ds_out=ds(OUTLET), dx=dx)
-    if setup.density > 0.0:
-        F += forms.inertia_2d(u, u_old, v, density=setup.density,
-                              dt=dolfinx.fem.Constant(mesh, PETSc.ScalarType(setup.dt)), dx=dx)
+    F = forms.stokes_like_2d(u, p, v, q, eta=eta, drop_grad_eta=case.drop_grad_eta, n=n,
+                             ds_out=ds(OUTLET), dx=dx)
+    if case.density > 0.0:
+        F += forms.inertia_2d(u, u_old, v, density=case.density,
+                              dt=dolfinx.fem.Constant(mesh, PETSc.ScalarType(case.dt)), dx=dx)
     bcs, inflow = _velocity_bcs(W, tags)
     problem = NonlinearProblem(w=w, residual=F, jacobian=ufl.derivative(F, w), bcs=bcs)
     flux = tuple(dolfinx.fem.form(ufl.inner(u, n) * ds(tag)) for tag in (INLET, OUTLET))
-    floor_area = dolfinx.fem.form(ufl.conditional(ufl.lt(p + 1.0, setup.pressure_floor), 1.0, 0.0) * dx)
-    return _Fields(problem, w_old, eps_reg, outputs, flux, floor_area, inflow, inflow.x.array.copy())
+    floor_area = dolfinx.fem.form(ufl.conditional(ufl.lt(p + 1.0, case.pressure_floor), 1.0, 0.0) * dx)
+    return _Discretised(problem, w_old, delta, outputs, flux, floor_area, inflow, inflow.x.array.copy())
 
 
 def _sum(form: Any, comm: MPI.Comm) -> float:
@@ -197,83 +197,79 @@ def _profile(velocity: Any, x: float, y: np.ndarray, comm: MPI.Comm) -> np.ndarr
     return gather_values(velocity, points, comm)[:, 0]
 
 
-def _step(fields: _Fields, setup: Channel2D, first: bool) -> ContinuationResult:
+def _step(system: _Discretised, case: Channel2D, first: bool) -> ContinuationResult:
     """One backward-Euler step. The first starts from rest, so it goes down the regularisation
-    from ``setup.start``. Later steps try the target directly from the previous state, and go
-    down from ``setup.start`` only if that fails (a yield surface moved across a cell)."""
-    def set_eps(value: float) -> None:
-        fields.eps_reg.value = value
+    from ``case.start``. Later steps try the target directly from the previous state, and go
+    down from ``case.start`` only if that fails (a yield surface moved across a cell)."""
+    target = _target(case)
+
+    def set_delta(value: float) -> None:
+        system.delta.value = value
 
     def down_from(start: float) -> ContinuationResult:
-        return continuation(fields.problem, set_eps, start, setup.target, factor=setup.factor,
-                            rtol=setup.rtol, max_it=setup.max_iterations)
+        return continuation(system.problem, set_delta, start, target, factor=case.factor,
+                            rtol=case.rtol, max_it=case.max_iterations)
 
-    if first or setup.start <= setup.target:
-        return down_from(setup.start)
+    if first or case.start <= target:
+        return down_from(case.start)
     try:
-        return down_from(setup.target)
+        return down_from(target)
     except SolverError:
-        return down_from(setup.start)
+        return down_from(case.start)
 
 
-def solve(setup: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
+def _target(case: Channel2D) -> float:
+    """δ of the time steps (0 for a Newtonian case, which has nothing to regularise)."""
+    return 0.0 if case.closure is None else case.closure.delta
+
+
+def solve(case: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
           fields_path: Optional[str] = None) -> Channel2DResult:
-    """March ``setup.steps`` backward-Euler steps from rest; sample the profiles at the end.
+    """March ``case.steps`` backward-Euler steps from rest; sample the profiles at the end.
 
     With ``fields_path``, u*, p*, |γ̇*|, I (µ(I)) and η* go to an XDMF time series every
     ``output_every`` steps (time in s). A failed step raises :class:`SolverError` naming the step;
     the fields of earlier output times stay in the file, the failed state is never written.
     """
-    fields = _build(setup, comm)
-    w = fields.problem.w
+    system = discretise(case, comm)
+    w = system.problem.w
     records = []
-    writer = FieldWriter(fields_path, w.function_space.mesh, fields.outputs) if fields_path else None
+    writer = FieldWriter(fields_path, w.function_space.mesh, system.outputs) if fields_path else None
     with writer or contextlib.nullcontext():
-        for step in range(1, setup.steps + 1):
-            fields.inflow.x.array[:] = ramp(step * setup.dt, setup.ramp_time) * fields.inflow_full
-            if setup.ramp_time > 0.0:
+        for step in range(1, case.steps + 1):
+            system.inflow.x.array[:] = ramp(step * case.dt, case.ramp_time) * system.inflow_full
+            if case.ramp_time > 0.0:
                 # While the inflow ramps, start Newton from a state that meets this step's inflow:
                 # otherwise the lifted residual F(w) - J(w)(g - w) the solver assembles is not F(w),
                 # its Newton direction is no descent direction for ‖F‖ and the line search fails at
                 # once (measured at ρ* = 96). After an impulsive start the lifted state (inflow on
                 # the inlet nodes, rest inside) is the worse guess: Newton crawls (docs/fenicsx.md).
-                compat.set_dirichlet_values(compat.petsc_vector(w), fields.problem.bcs)
+                compat.set_dirichlet_values(compat.petsc_vector(w), system.problem.bcs)
                 w.x.scatter_forward()
             try:
-                history = _step(fields, setup, first=step == 1)
+                history = _step(system, case, first=step == 1)
             except SolverError as exc:
-                raise SolverError(f"time step {step}/{setup.steps} (t = {step * setup.dt * setup.time_scale:.4g} s): "
+                raise SolverError(f"time step {step}/{case.steps} (t = {step * case.dt * case.time_scale:.4g} s): "
                                   f"{str(exc).split(chr(10))[0]}", log_tail=exc.log_tail) from None
             if not np.all(np.isfinite(w.x.array)):
                 raise SolverError(f"time step {step}: non-finite solution; not written")
             records += history.records
-            fields.w_old.x.array[:] = w.x.array
-            if writer is not None and (step % setup.output_every == 0 or step == setup.steps):
-                writer.write(step * setup.dt * setup.time_scale)
+            system.w_old.x.array[:] = w.x.array
+            if writer is not None and (step % case.output_every == 0 or step == case.steps):
+                writer.write(step * case.dt * case.time_scale)
     velocity = w.sub(0).collapse()
     velocity = velocity[0] if isinstance(velocity, tuple) else velocity  # 0.5 returns (function, map)
     pressure = w.sub(1).collapse()
     pressure = pressure[0] if isinstance(pressure, tuple) else pressure
     y = np.linspace(0.0, 1.0, PROFILE_POINTS)
-    probe_x = min(PROBE_X, setup.length)
+    probe_x = min(PROBE_X, case.length)
     owned = pressure.function_space.dofmap.index_map.size_local
     space = w.function_space
     return Channel2DResult(
-        y=y, u_outlet=_profile(velocity, setup.length, y, comm), u_probe=_profile(velocity, probe_x, y, comm),
-        probe_x=probe_x, flux_in=-_sum(fields.flux[0], comm), flux_out=_sum(fields.flux[1], comm),
-        history=ContinuationResult(records, history.reached, history.f_ref), steps=setup.steps,
+        y=y, u_outlet=_profile(velocity, case.length, y, comm), u_probe=_profile(velocity, probe_x, y, comm),
+        probe_x=probe_x, flux_in=-_sum(system.flux[0], comm), flux_out=_sum(system.flux[1], comm),
+        history=ContinuationResult(records, history.reached, history.f_ref), steps=case.steps,
         dofs=int(space.dofmap.index_map.size_global * space.dofmap.index_map_bs),
         min_pressure=float(comm.allreduce(np.min(pressure.x.array[:owned]) + 1.0, op=MPI.MIN)),
-        floor_fraction=_sum(fields.floor_area, comm) / setup.length,
-        max_inertial_number=None if setup.mu is None else _max_over_nodes(fields.outputs["I"], space.mesh, comm))
-
-
-# ----------------------------------------------------------------------------- diagnostics
-def peak_to_mean(y: np.ndarray, u: np.ndarray) -> float:
-    """max u / mean u across the channel: 1.5 for the parabola, → 1 for a plug (Fig. 4.6)."""
-    return float(np.max(u) / compat.trapezoid(u, y))
-
-
-def plug_fraction(y: np.ndarray, u: np.ndarray, within: float = 0.05) -> float:
-    """Fraction of the width where u is within ``within`` of its maximum (0.22 for the parabola)."""
-    return compat.trapezoid((u >= (1.0 - within) * np.max(u)).astype(float), y)
+        floor_fraction=_sum(system.floor_area, comm) / case.length,
+        max_inertial_number=None if case.closure is None else _max_over_nodes(system.outputs["I"], space.mesh, comm))

@@ -12,7 +12,6 @@ PETSc vector of a Function              ``u.vector``                            
 interpolation points                    ``V.element.interpolation_points()``    property
 bounding-box tree, point collisions     ``BoundingBoxTree``, ``compute_collisions``  ``bb_tree``, ``compute_collisions_points``
 ``apply_lifting``/``set_bc`` keyword    ``scale``                               ``alpha`` (called positionally here)
-trapezoid rule (numpy 1.24 / 2.2)       ``np.trapz``                            ``np.trapezoid`` (``trapz`` deprecated)
 ======================================  ======================================  ==================
 
 Tested for real on both: Debian 12 (dolfinx 0.5.2) and a Debian 13 chroot (python3-dolfinx
@@ -160,12 +159,6 @@ def evaluate(function: Any, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]
         return np.zeros(0, dtype=int), np.zeros((0, int(np.prod(function.ufl_shape) or 1)))
     values = function.eval(points[found], np.asarray(cells, dtype=np.int32))
     return np.asarray(found, dtype=int), values
-
-
-def trapezoid(values: np.ndarray, points: np.ndarray) -> float:
-    """Trapezoid rule: ``np.trapezoid`` (numpy >= 2.0, Debian 13), ``np.trapz`` before (Debian 12)."""
-    rule = getattr(np, "trapezoid", None) or np.trapz
-    return float(rule(values, points))
 
 
 def xdmf_file(comm: Any, path: str) -> Any:

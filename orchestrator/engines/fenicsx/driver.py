@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 from mpi4py import MPI
 
-from orchestrator.engines.fenicsx import channel1d, channel2d, setup
+from orchestrator.analysis import channel
+from orchestrator.engines.fenicsx import cases, channel1d, channel2d
 from orchestrator.figures import profile_figure
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.errors import SolverError
@@ -40,10 +41,10 @@ def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[st
     return str(run.work / "fields.xdmf")
 
 
-def _timed_solve(solve: Any, problem: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:
-    """``solve(problem, comm, fields_path=...)`` and its wall time [s]."""
+def _timed_solve(solve: Any, case: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:
+    """``solve(case, comm, fields_path=...)`` and its wall time [s]."""
     t0 = time.perf_counter()
-    result = solve(problem, comm, fields_path=_fields_path(scene, run, comm))
+    result = solve(case, comm, fields_path=_fields_path(scene, run, comm))
     return result, time.perf_counter() - t0
 
 
@@ -73,27 +74,27 @@ def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
 
 
 def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
-    problem = setup.channel_1d(scene)
-    result, wall = _timed_solve(channel1d.solve, problem, scene, run, comm)
+    case = cases.channel_1d(scene)
+    result, wall = _timed_solve(channel1d.solve, case, scene, run, comm)
     _require_finite("the converged solution", result.u, result.shear_rate)
 
     groups = channel_groups(scene)
     num = scene.numerics
     metrics: dict[str, Any] = {
-        **groups, "flow": problem.flow, "engine": "fenicsx",
-        "formulation": "mixed" if problem.mixed else "primal",
+        **groups, "flow": case.flow, "engine": "fenicsx",
+        "formulation": "mixed" if case.mixed else "primal",
         "stress_divergence": num.stress_divergence,
-        "regularisation": problem.regularisation, "delta": problem.target,
+        "regularisation": case.closure.kind, "delta": case.closure.delta,
         "delta_reached": result.history.reached,
-        "cells": problem.cells, "element_degree": problem.degree, "dofs": result.dofs,
-        "cell_size": 1.0 / problem.cells,
+        "cells": case.cells, "element_degree": case.degree, "dofs": result.dofs,
+        "cell_size": 1.0 / case.cells,
         **solver_metrics(result.history, wall, comm),
     }
     curves = {"fenicsx": (result.y, result.u)}
     reference = semi_analytic_reference(scene)
     metrics.update(reference.metrics())
-    if problem.flow == "couette":
-        metrics.update(_couette_metrics(problem, result, reference, curves))
+    if case.flow == "couette":
+        metrics.update(_couette_metrics(case, result, reference, curves))
     else:
         metrics.update(_poiseuille_metrics(result, reference, curves))
     if comm.rank == 0:
@@ -106,18 +107,18 @@ def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     return metrics
 
 
-def _couette_metrics(problem: channel1d.Channel1D, result: channel1d.Channel1DResult,
+def _couette_metrics(case: channel1d.Channel1D, result: channel1d.Channel1DResult,
                      reference: ChannelReference, curves: dict) -> dict[str, Any]:
     """The solver's k1, static height and Λ_c, and their distance to the reference."""
     exact = reference.couette
     profile = exact.velocity(result.y)
     curves["semi-analytic"] = (result.y, profile)
-    height = channel1d.static_height(result.y, result.shear_rate)
-    lam_c = channel1d.lambda_c_from_stress(result.shear_stress, problem.eps, exact.rheology.mu_s)
+    height = channel.static_height(result.y, result.shear_rate)
+    lam_c = channel.lambda_c_from_stress(result.shear_stress, case.eps, exact.rheology.mu_s)
     return {
-        "l2_error": channel1d.relative_l2(result.y, result.u, profile),
+        "l2_error": channel.relative_l2(result.y, result.u, profile),
         "k1": result.shear_stress, "static_height": height,
-        "static_height_error_cells": abs(height - exact.static_height) * problem.cells,
+        "static_height_error_cells": abs(height - exact.static_height) * case.cells,
         # k1 = µs(1 + εΛ_c) holds only when a static layer exists (Λ >= Λ_c)
         "lambda_c": lam_c if height > 0.0 else None,
     }
@@ -128,12 +129,12 @@ def _poiseuille_metrics(result: channel1d.Channel1DResult, reference: ChannelRef
     """The solver's u_max and plug, and their distance to each defined variant that flows."""
     u_max = float(np.max(result.u))
     metrics: dict[str, Any] = {"u_max": u_max,
-                               "plug_half_width": channel1d.plug_half_width(result.y, result.shear_rate)}
+                               "plug_half_width": channel.plug_half_width(result.y, result.shear_rate)}
     for variant, exact in reference.poiseuille.items():
         profile = exact.velocity(result.y)
         curves[f"semi-analytic ({variant})"] = (result.y, profile)
         if exact.flows:
-            metrics[f"l2_error_{variant}"] = channel1d.relative_l2(result.y, result.u, profile)
+            metrics[f"l2_error_{variant}"] = channel.relative_l2(result.y, result.u, profile)
             metrics[f"u_max_rel_diff_{variant}"] = (u_max - exact.u_max) / exact.u_max
     metrics["l2_error"] = metrics.get("l2_error_consistent")
     return metrics
@@ -141,38 +142,38 @@ def _poiseuille_metrics(result: channel1d.Channel1DResult, reference: ChannelRef
 
 def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     """The 2-D inlet channel: time loop, outlet profile (profile.csv, figure), balances."""
-    problem = setup.channel_2d(scene)
-    result, wall = _timed_solve(channel2d.solve, problem, scene, run, comm)
+    case = cases.channel_2d(scene)
+    result, wall = _timed_solve(channel2d.solve, case, scene, run, comm)
     _require_finite("the outlet profile", result.u_outlet, result.u_probe)
     num = scene.numerics
     metrics: dict[str, Any] = {
         **channel_groups(scene), "flow": "inlet", "engine": "fenicsx",
         "rheology": scene.rheology.model, "stress_divergence": num.stress_divergence,
-        "inertia": problem.density > 0.0, "inertia_number": problem.density,
-        "cells_x": problem.cells_x, "cells_y": problem.cells_y, "element_degree": problem.degree,
-        "dofs": result.dofs, "time_steps": result.steps, "time_step": problem.dt * problem.time_scale,
-        "time_step_dimensionless": problem.dt, "final_time": result.steps * problem.dt * problem.time_scale,
+        "inertia": case.density > 0.0, "inertia_number": case.density,
+        "cells_x": case.cells_x, "cells_y": case.cells_y, "element_degree": case.degree,
+        "dofs": result.dofs, "time_steps": result.steps, "time_step": case.dt * case.time_scale,
+        "time_step_dimensionless": case.dt, "final_time": result.steps * case.dt * case.time_scale,
         "flux_in": result.flux_in, "flux_out": result.flux_out,
         "mass_balance_error": abs(result.flux_out - result.flux_in) / result.flux_in,
-        "outlet_peak_to_mean": channel2d.peak_to_mean(result.y, result.u_outlet),
-        "outlet_plug_fraction": channel2d.plug_fraction(result.y, result.u_outlet),
-        "min_pressure": result.min_pressure, "pressure_floor": problem.pressure_floor,
+        "outlet_peak_to_mean": channel.peak_to_mean(result.y, result.u_outlet),
+        "outlet_plug_fraction": channel.plug_fraction(result.y, result.u_outlet),
+        "min_pressure": result.min_pressure, "pressure_floor": case.pressure_floor,
         "pressure_floor_area_fraction": result.floor_fraction,
-        "inflow_ramp_time": problem.ramp_time * problem.time_scale,
+        "inflow_ramp_time": case.ramp_time * case.time_scale,
         **solver_metrics(result.history, wall, comm),
     }
     poiseuille = channel2d.parabola(result.y)
-    curves = {f"outlet x = {problem.length:g}H": (result.y, result.u_outlet),
+    curves = {f"outlet x = {case.length:g}H": (result.y, result.u_outlet),
               f"x = {result.probe_x:g}H": (result.y, result.u_probe),
               "inflow (Poiseuille)": (result.y, poiseuille)}
-    if problem.mu is None:
-        metrics.update(reynolds=problem.reynolds,
-                       outlet_l2_error=channel1d.relative_l2(result.y, result.u_outlet, poiseuille),
-                       probe_l2_error=channel1d.relative_l2(result.y, result.u_probe, poiseuille),
+    if case.closure is None:
+        metrics.update(reynolds=case.reynolds,
+                       outlet_l2_error=channel.relative_l2(result.y, result.u_outlet, poiseuille),
+                       probe_l2_error=channel.relative_l2(result.y, result.u_probe, poiseuille),
                        probe_x=result.probe_x)
     else:
-        metrics.update(regularisation=problem.regularisation, delta=problem.target,
-                       inertial_number_coefficient=problem.mu.c, max_inertial_number=result.max_inertial_number)
+        metrics.update(regularisation=case.closure.kind, delta=case.closure.delta,
+                       inertial_number_coefficient=case.closure.c, max_inertial_number=result.max_inertial_number)
     if comm.rank == 0 and scene.wants(Output.PROFILE):
         run.write_table("profile", pd.DataFrame({"y": result.y, "u": result.u_outlet}), folder=None)
         run.save_figure("profile", profile_figure(

@@ -1,5 +1,5 @@
 """Nonlinear solves: PETSc SNES (newtonls + line search) on DOLFINx assemblers, a Picard
-fallback, and continuation in the regularisation parameter (PHYSICS.md §3, docs/fenicsx.md).
+fallback, and continuation in the regularisation parameter (docs/fenicsx.md).
 
 "Converged" means ‖F(u)‖₂ ≤ rtol · F_ref, where F_ref = ‖F(lift)‖₂ is the residual of the
 Dirichlet lift (boundary data, zero inside) at the first regularisation level: the imbalance
@@ -28,10 +28,10 @@ LINE_SEARCH_FAILED = -6
 
 @dataclass
 class SolveRecord:
-    """One nonlinear solve: method, regularisation value, iterations and ‖F‖ history."""
+    """One nonlinear solve: method, regularisation parameter δ, iterations and ‖F‖ history."""
 
     method: str
-    eps_reg: float
+    delta: float
     iterations: int
     residuals: list[float]
     converged: bool
@@ -43,7 +43,7 @@ class SolveRecord:
         return self.converged and self.reason == LINE_SEARCH_FAILED
 
     def as_dict(self) -> dict[str, Any]:
-        return {"method": self.method, "eps_reg": self.eps_reg, "iterations": self.iterations,
+        return {"method": self.method, "delta": self.delta, "iterations": self.iterations,
                 "residuals": self.residuals, "converged": self.converged, "reason": self.reason,
                 "stalled": self.stalled}
 
@@ -89,7 +89,7 @@ class NonlinearProblem:
 
 
 def snes_solve(problem: NonlinearProblem, atol: float, max_it: int, *, method: str = "newton",
-               eps_reg: float = float("nan"), stall_tol: Optional[float] = None) -> SolveRecord:
+               delta: float = float("nan"), stall_tol: Optional[float] = None) -> SolveRecord:
     """Run PETSc SNES newtonls on ``problem`` from its current state; the state is updated.
 
     ``method='newton'`` uses the exact Jacobian and a backtracking ('bt') line search;
@@ -153,7 +153,7 @@ def snes_solve(problem: NonlinearProblem, atol: float, max_it: int, *, method: s
         problem.w.x.scatter_forward()
     for obj in (snes, x, b, A):
         obj.destroy()
-    return SolveRecord(method, eps_reg, iterations, history, converged, reason)
+    return SolveRecord(method, delta, iterations, history, converged, reason)
 
 
 @dataclass
@@ -191,11 +191,11 @@ def _restore_state(w: Any, saved: np.ndarray) -> None:
     w.x.scatter_forward()
 
 
-def continuation(problem: NonlinearProblem, set_eps: Callable[[float], None], start: float,
+def continuation(problem: NonlinearProblem, set_delta: Callable[[float], None], start: float,
                  target: float, *, factor: float, rtol: float, max_it: int,
                  intermediate_rtol: float = 1e-8, min_factor: float = 1.05,
                  picard_iterations: int = 50) -> ContinuationResult:
-    """Solve for eps_reg = start, start/f, …, target; f shrinks (f → sqrt f) after a failure.
+    """Solve for δ = start, start/f, …, target (``set_delta`` sets δ in the forms); f shrinks (f → sqrt f) after a failure.
 
     Each level starts from the previous converged state. A level Newton cannot solve gets one
     Picard rescue (Kačanov steps, then Newton again) before the step is shortened. Intermediate
@@ -203,22 +203,22 @@ def continuation(problem: NonlinearProblem, set_eps: Callable[[float], None], st
     to ``rtol`` (or accepted stalled below ``intermediate_rtol``, see :func:`snes_solve`).
     Raises :class:`SolverError` with the residual history when f < ``min_factor``.
     """
-    set_eps(start)
+    set_delta(start)
     f_ref = problem.reference_residual()
     records: list[SolveRecord] = []
     current, reached, saved = start, None, _copy_state(problem.w)
     while True:
-        set_eps(current)
+        set_delta(current)
         final = current <= target
         tol = (rtol if final else max(rtol, intermediate_rtol)) * f_ref
         stall = intermediate_rtol * f_ref if final else None
-        record = snes_solve(problem, tol, max_it, method="newton", eps_reg=current, stall_tol=stall)
+        record = snes_solve(problem, tol, max_it, method="newton", delta=current, stall_tol=stall)
         records.append(record)
         if not record.converged and problem.picard is not None:
             _restore_state(problem.w, saved)
-            rescue = snes_solve(problem, tol, picard_iterations, method="picard", eps_reg=current)
+            rescue = snes_solve(problem, tol, picard_iterations, method="picard", delta=current)
             records.append(rescue)
-            record = snes_solve(problem, tol, max_it, method="newton", eps_reg=current,
+            record = snes_solve(problem, tol, max_it, method="newton", delta=current,
                                 stall_tol=stall)
             records.append(record)
         if record.converged:
@@ -249,6 +249,6 @@ def format_history(records: list[SolveRecord]) -> str:
     lines = []
     for r in records:
         res = " ".join(f"{x:.2e}" for x in r.residuals[-8:])
-        lines.append(f"{r.method:6s} eps={r.eps_reg:.3e} it={r.iterations:3d} reason={r.reason:+d} "
+        lines.append(f"{r.method:6s} delta={r.delta:.3e} it={r.iterations:3d} reason={r.reason:+d} "
                      f"converged={r.converged} |F|: {res}")
     return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""From a validated scene to the dimensionless problem the FEM solves (no DOLFINx import here).
+"""From a validated scene to the dimensionless case the FEM solves (no DOLFINx import here).
 
 Every refusal is an :class:`~orchestrator.errors.InputError` raised before any solve.
 """
@@ -9,22 +9,18 @@ import math
 
 from orchestrator.engines.fenicsx.channel1d import Channel1D
 from orchestrator.engines.fenicsx.channel2d import Channel2D
-from orchestrator.engines.fenicsx.forms import MuI
+from orchestrator.engines.fenicsx.forms import MuIClosure
 from orchestrator.errors import InputError
 from orchestrator.scene import Effect, Scene
 from orchestrator.scene.derived import channel_groups
 
 
 def regularisation_target(scene: Scene) -> tuple[str, float, float]:
-    """(kind, target value, first continuation value) of the scene's regularisation.
+    """(kind, δ to reach, first continuation value) of the scene's regularisation.
 
     The continuation starts at max(start, target), so lowering the start never makes a scene invalid.
     """
     reg = scene.numerics.regularisation
-    if reg.kind == "partial":
-        raise InputError(
-            "numerics.regularisation.kind = 'partial': Barker & Gray's partial regularisation is "
-            "not implemented by the fenicsx engine (use 'sqrt', 'floor' or 'clip')")
     if reg.kind == "clip":
         if reg.eta_max is None:
             raise InputError("numerics.regularisation.eta_max: required by kind = 'clip' "
@@ -54,10 +50,6 @@ def channel_1d(scene: Scene) -> Channel1D:
         if scene.has(effect):
             raise InputError(f"effects: '{effect.value}' does not apply to the steady fully "
                              f"developed {geo.flow} case (the 1-D reduction has no time loop)")
-    if num.reduction != "1d":
-        raise InputError(
-            f"numerics.reduction = '{num.reduction}': fully developed {geo.flow} is solved as a 1-D "
-            "cross-section (a 2-D periodic domain needs dolfinx_mpc, which Debian does not ship)")
     if scene.rheology.model != "mu_i":
         raise InputError("rheology.model = 'newtonian': the fully developed cases are µ(I); "
                          "the Newtonian check is the inlet channel (flow = 'inlet')")
@@ -75,16 +67,16 @@ def channel_1d(scene: Scene) -> Channel1D:
         if drive >= beta_stop:
             raise InputError(
                 f"geometry.pressure_gradient gives beta = {drive:.4g} >= sqrt(2 mu_2) = {beta_stop:.4g}: "
-                "the wall stress would exceed mu_2 P0, no steady flow exists (PHYSICS.md §4)")
+                "the wall stress would exceed mu_2 P0, no steady flow exists (docs/theory.md)")
     if num.element_degree < 2 and num.stress_divergence == "thesis":
         raise InputError("numerics.element_degree = 1 with stress_divergence = 'thesis': η∇²u "
                          "vanishes inside P1 cells; use element_degree >= 2")
     lam = groups["lambda"]
     return Channel1D(
         flow=geo.flow, lam=lam, eps=eps, drive=drive,
-        mu=MuI(rheo.mu_s, rheo.mu_2, rheo.I0, drive / lam),
+        closure=MuIClosure(rheo.mu_s, rheo.mu_2, rheo.I0, drive / lam, kind, target),
         cells=num.cells, degree=num.element_degree, mixed=use_mixed(scene),
-        thesis=num.stress_divergence == "thesis", regularisation=kind, target=target, start=start,
+        drop_grad_eta=num.stress_divergence == "thesis", start=start,
         factor=num.regularisation.continuation_factor, rtol=num.newton_rtol,
         max_iterations=num.newton_max_iterations, pressure_floor=num.pressure_floor)
 
@@ -121,16 +113,15 @@ def channel_2d(scene: Scene) -> Channel2D:
     density = rho * u_max**2 / geo.pressure if scene.has(Effect.INERTIA) else 0.0
     newtonian = rheo.model == "newtonian"
     kind, target, start = ("sqrt", 0.0, 0.0) if newtonian else regularisation_target(scene)
+    c = u_max * mat.diameter / (height * math.sqrt(geo.pressure / mat.density))
     return Channel2D(
         length=length, cells_x=num.cells_x or max(1, round(num.cells * length)), cells_y=num.cells,
-        degree=num.element_degree, thesis=num.stress_divergence == "thesis",
+        degree=num.element_degree, drop_grad_eta=num.stress_divergence == "thesis",
         viscosity=rheo.viscosity * u_max / (height * geo.pressure) if newtonian else None,
-        mu=None if newtonian else MuI(rheo.mu_s, rheo.mu_2, rheo.I0,
-                                      u_max * mat.diameter / (height * math.sqrt(geo.pressure / mat.density))),
+        closure=None if newtonian else MuIClosure(rheo.mu_s, rheo.mu_2, rheo.I0, c, kind, target),
         density=density, dt=num.duration / steps / time_scale, steps=steps,
         ramp_time=num.inflow_ramp_time / time_scale,
-        output_every=max(1, round(interval / (num.duration / steps))),
-        regularisation=kind, target=target, start=start,
+        output_every=max(1, round(interval / (num.duration / steps))), start=start,
         factor=num.regularisation.continuation_factor, rtol=num.newton_rtol,
         max_iterations=num.newton_max_iterations, pressure_floor=num.pressure_floor,
         time_scale=time_scale, reynolds=rho * u_max * height / rheo.viscosity if newtonian else None)

@@ -160,3 +160,36 @@ def test_analytic_poiseuille_names_its_variants_like_the_fenicsx_engine(tmp_path
     profile = pd.read_csv(Path(out["run_dir"]) / "profile.csv")
     assert profile["u"].max() == pytest.approx(out["u_max"], rel=1e-6)
     assert not (Path(out["run_dir"]) / "profile_thesis.csv").exists()
+
+
+def test_validate_prints_units_beside_the_derived_values(tmp_path):
+    text = grainflow("validate", str(SCENES / "silo_small.toml"), cwd=tmp_path).stdout
+    lines = {line.split()[0]: line for line in text.splitlines()[1:]}
+    assert lines["grain_grain.kn"].endswith("[N/m]") and lines["time_step"].endswith("[s]")
+    assert lines["grain_grain.gamma_n"].endswith("[1/s]") and lines["grain_mass"].endswith("[kg]")
+    assert lines["dt_over_tc"].endswith("(dimensionless)")
+    out = json.loads(grainflow("validate", str(SCENES / "silo_small.toml"), "--json", cwd=tmp_path).stdout)
+    assert out["units"]["grain_wall.kn"] == "N/m" and out["units"]["dt_over_tc"] == "1"
+    assert len(out["units"]) == 18 and all(out["units"].values())  # every derived value has its unit
+
+
+@pytest.mark.parametrize("command", [
+    ("run", str(SCENES / "couette_analytic.toml"), "--out", "{file}"),  # --out is an existing file
+    ("run", str(SCENES / "couette_analytic.toml"), "--out", "/sys/grainflow-results"),  # not writable, even as root
+    ("report", "{run}", "--out", "{file}"),
+    ("run", "--no-such-option"),  # a usage error is one JSON object too
+])
+def test_path_and_usage_errors_are_a_message_and_exit_2_never_a_traceback(tmp_path, command):
+    existing_file = tmp_path / "a-file"
+    existing_file.write_text("")
+    run_dir = json.loads(grainflow("run", str(SCENES / "couette_analytic.toml"), "--out", str(tmp_path / "r"),
+                                   "--json", cwd=tmp_path).stdout)["run_dir"]
+    args = [a.format(file=existing_file, run=run_dir) for a in command]
+    for as_json in (False, True):
+        res = grainflow(*args, *(["--json"] if as_json else []), cwd=tmp_path)
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        if as_json:
+            out = json.loads(res.stdout)
+            assert out["status"] == "error" and out["exit_code"] == 2 and out["error"]
+        else:
+            assert "rror" in res.stderr and not res.stdout

@@ -193,3 +193,15 @@ def test_path_and_usage_errors_are_a_message_and_exit_2_never_a_traceback(tmp_pa
             assert out["status"] == "error" and out["exit_code"] == 2 and out["error"]
         else:
             assert "rror" in res.stderr and not res.stdout
+
+
+def test_report_overlays_the_reference_it_promises():
+    """report/__init__.py promises: Couette, or the consistent Poiseuille variant; none for the inlet."""
+    from orchestrator.report.figures import semi_analytic_profile
+    from orchestrator.scene import load_scene
+    from orchestrator.theory.poiseuille import solve_poiseuille
+
+    y, u = semi_analytic_profile(load_scene(SCENES / "poiseuille_analytic.toml"))
+    consistent = solve_poiseuille(1.0, 20.0, "consistent")  # the scene's β = 1, Λ = 20
+    assert u == pytest.approx(consistent.velocity(y), rel=1e-12, abs=1e-15)
+    assert semi_analytic_profile(load_scene(SCENES / "channel_fenicsx.toml")) is None

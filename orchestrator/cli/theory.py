@@ -1,8 +1,11 @@
 """``grainflow theory``: closed forms and fits from :mod:`orchestrator.theory` on the command line.
 
 Each command prints a short human-readable report, or with ``--json`` exactly one JSON object on
-stdout (non-finite numbers become ``null``). Out-of-domain input prints the reason on stderr and
-exits with status 2.
+stdout (non-finite numbers become ``null``). Every option is checked against its allowed range
+(:data:`RANGES`) before anything is computed: out-of-range or out-of-domain input prints a message
+naming the option, its value and the range, and exits with status 2; a computation that fails
+anyway (or would print NaN) exits with status 1. With ``--json`` a failure is the one object
+``{"status": "error", "error": ..., "exit_code": ...}``. Never a traceback.
 """
 
 from __future__ import annotations
@@ -10,6 +13,8 @@ from __future__ import annotations
 import csv
 import json
 import math
+import warnings
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import Any, Callable, List, Optional
@@ -19,10 +24,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from orchestrator.theory import DomainError
+from orchestrator.theory import GLASS_BEADS, DomainError, MuIRheology
 from orchestrator.theory.contact import contact_parameters
-from orchestrator.theory.couette import (lambda_c_power_law, lambda_c_simplified, solve_couette,
-                                         critical_lambda)
+from orchestrator.theory.couette import (critical_lambda, lambda_c_power_law, lambda_c_simplified,
+                                         solve_couette)
+from orchestrator.theory.errors import require
 from orchestrator.theory.poiseuille import solve_poiseuille
 from orchestrator.theory.silo import beverloo_flow_rate, fit_beverloo, hydraulic_diameter
 
@@ -84,31 +90,148 @@ def _emit(result: dict[str, Any], as_json: bool, title: str) -> None:
         console.print(result["fit"])
 
 
+@dataclass(frozen=True)
+class Range:
+    """An allowed interval of one option; ``check`` raises DomainError naming the option."""
+
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+    why: str = ""
+
+    def text(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}{unit}"
+
+    def contains(self, value: float) -> bool:
+        above = value > self.lo if self.lo_open else value >= self.lo
+        below = value < self.hi if self.hi_open else value <= self.hi
+        return math.isfinite(value) and above and below
+
+    def check(self, option: str, value: float) -> None:
+        require(self.contains(value), option, value, self.text(), self.why)
+
+
+#: allowed range of every numeric option. Wide enough for any granular material and flow we know
+#: of, narrow enough that every closed form stays inside floating-point range (tests/theory/test_cli.py
+#: evaluates the corners).
+RANGES: dict[str, Range] = {
+    "--eps": Range(0.0, 10.0, why="ε = ρgd/P0"),
+    "--alpha": Range(1e-6, 100.0, why="α = U0/sqrt(P0/ρs)"),
+    "--lambda": Range(1e-3, 1e6, why="Λ = H/d, the gap in grain diameters"),
+    "--beta": Range(1e-6, 10.0, why="β = sqrt(-KH/P0)"),
+    "--mu-s": Range(0.0, 5.0, lo_open=True, why="static friction µs"),
+    "--mu-2": Range(0.0, 5.0, lo_open=True, why="limiting friction µ2 (> µs)"),
+    "--i0": Range(1e-6, 10.0, why="inertial-number scale I0 of µ(I)"),
+    "--d": Range(1e-9, 1.0, unit="m", why="grain diameter"),
+    "--density": Range(1.0, 1e5, unit="kg/m³", why="grain density"),
+    "--tc": Range(1e-12, 1.0, unit="s", why="collision time"),
+    "--kt-ratio": Range(1e-6, 10.0, why="k_t/k_n"),
+    "--dt-fraction": Range(0.0, 0.5, lo_open=True, why="dt/t_c"),
+    "--phi": Range(0.0, 1.0, lo_open=True, hi_open=True, why="packing fraction"),
+    "--orifice": Range(0.0, 100.0, lo_open=True, unit="m", why="orifice diameter"),
+    "--lx": Range(0.0, 100.0, lo_open=True, unit="m", why="orifice side"),
+    "--ly": Range(0.0, 100.0, lo_open=True, unit="m", why="orifice side"),
+    "--C": Range(0.0, 10.0, lo_open=True, why="Beverloo constant C"),
+    "--k": Range(0.0, 10.0, why="Beverloo constant k"),
+}
+
+#: smallest ε > 0: below it the flow is the ε = 0 one to rounding, and the Λ_c root search
+#: (which then diverges like ε^-1/2) has nothing left to converge on
+MIN_POSITIVE_EPS = 1e-12
+#: the theory's parameter names, as the options that set them (its messages name the former)
+THEORY_NAMES = {"beta": "--beta", "lambda": "--lambda", "eps": "--eps", "alpha": "--alpha",
+                "e_n": "--en", "t_c": "--tc", "d": "--d", "density": "--density", "mu_s": "--mu-s",
+                "mu_2": "--mu-2", "I0": "--i0", "phi": "--phi", "kt_ratio": "--kt-ratio"}
+
+#: e_n of a grain-grain contact: its k_n and damping per unit mass, applied to a grain-wall pair
+#: (twice the reduced mass), are overdamped once ln² e_n >= π² (e_n <= e^-π)
+MIN_GRAIN_GRAIN_RESTITUTION = math.exp(-math.pi)
+
+
+def check_options(**values: Any) -> None:
+    """Check each ``option_name=value`` (underscores for dashes; lists checked element-wise)."""
+    for name, value in values.items():
+        option = "--" + name.replace("_", "-") if name not in ("C", "k") else f"--{name}"
+        for item in value if isinstance(value, list) else [value]:
+            if item is not None:
+                RANGES[option].check(option, item)
+
+
+def rheology_from(mu_s: float, mu_2: float, i0: float) -> MuIRheology:
+    """µ(I) parameters (4.4) from the options, checked with the options' names."""
+    check_options(mu_s=mu_s, mu_2=mu_2, i0=i0)
+    require(mu_2 > mu_s, "--mu-2", mu_2, f"(--mu-s = {mu_s:g}, 5]", "µ(I) rises from µs to µ2")
+    return MuIRheology(mu_s=mu_s, mu_2=mu_2, I0=i0)
+
+
+def _has_nan(value: Any) -> bool:
+    if isinstance(value, dict):
+        return any(_has_nan(v) for v in value.values())
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return bool(np.isnan(np.asarray(value, dtype=float)).any()) if len(value) else False
+    return isinstance(value, (float, np.floating)) and math.isnan(value)
+
+
+def as_option_message(message: str) -> str:
+    """A theory message 'beta = 0.8 is outside ...' as '--beta = 0.8 is outside ...'."""
+    name, sep, rest = message.partition(" = ")
+    return f"{THEORY_NAMES[name]} = {rest}" if sep and name in THEORY_NAMES else message
+
+
+def _fail(message: str, exit_code: int, as_json: bool) -> None:
+    if as_json:
+        typer.echo(json.dumps({"status": "error", "error": message, "exit_code": exit_code}))
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(exit_code)
+
+
 def _run(build: Callable[[], dict[str, Any]], as_json: bool, title: str) -> None:
-    """Evaluate ``build`` and print it; a DomainError goes to stderr with exit status 2."""
+    """Evaluate ``build`` and print it: a DomainError exits 2, a numerical failure or NaN exits 1."""
     try:
-        result = build()
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # NaN is caught below, not warned about
+            result = build()
     except DomainError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from exc
+        _fail(as_option_message(str(exc)), 2, as_json)
+    except (ArithmeticError, ValueError, RuntimeError) as exc:
+        _fail(f"{title}: the computation failed for these inputs ({type(exc).__name__}: {exc}); "
+              "nothing printed", 1, as_json)
+    if _has_nan(result):
+        _fail(f"{title}: not representable in double precision for these inputs (NaN in the "
+              "result, e.g. a flowing layer far thinner than a grain); nothing printed", 1, as_json)
     _emit(result, as_json, title)
+
+
+MuSOption = typer.Option(GLASS_BEADS.mu_s, "--mu-s", help="µs of µ(I) (default: glass beads)")
+Mu2Option = typer.Option(GLASS_BEADS.mu_2, "--mu-2", help="µ2 of µ(I) (default: glass beads)")
+I0Option = typer.Option(GLASS_BEADS.I0, "--i0", help="I0 of µ(I) (default: glass beads)")
+PointsOption = typer.Option(101, "--points", min=2, max=100_001, help="profile points in y* ∈ [0, 1]")
+JsonOption = typer.Option(False, "--json", help="one JSON object on stdout")
 
 
 @theory_app.command()
 def couette(eps: float = typer.Option(..., "--eps", help="ε = ρ g d / P0"),
             alpha: float = typer.Option(..., "--alpha", help="α = U0 / sqrt(P0/ρs)"),
             lam: Optional[float] = typer.Option(None, "--lambda", help="Λ = H/d; prints the profile"),
-            points: int = typer.Option(101, "--points", min=2, help="profile points in y* ∈ [0, 1]"),
-            as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout")) -> None:
+            mu_s: float = MuSOption, mu_2: float = Mu2Option, i0: float = I0Option,
+            points: int = PointsOption, as_json: bool = JsonOption) -> None:
     """Plane Couette with gravity (§5.3): Λ_c and, with --lambda, the velocity profile u*(y*)."""
     def build() -> dict[str, Any]:
+        check_options(eps=eps, alpha=alpha, **{"lambda": lam})
+        require(eps == 0.0 or eps >= MIN_POSITIVE_EPS, "--eps", eps,
+                f"{{0}} ∪ [{MIN_POSITIVE_EPS:g}, 10]", "ε > 0 this small is the ε = 0 flow to rounding")
+        rheology = rheology_from(mu_s, mu_2, i0)
         result: dict[str, Any] = {
-            "eps": eps, "alpha": alpha, "lambda_c": critical_lambda(eps, alpha),
+            "eps": eps, "alpha": alpha, "mu_s": mu_s, "mu_2": mu_2, "I0": i0,
+            "lambda_c": critical_lambda(eps, alpha, rheology),
             "lambda_c_power_law": float(lambda_c_power_law(eps, alpha)) if eps > 0 else math.inf,
-            "lambda_c_simplified": float(lambda_c_simplified(eps, alpha)) if eps > 0 else math.inf,
+            "lambda_c_simplified": float(lambda_c_simplified(eps, alpha, rheology)) if eps > 0 else math.inf,
         }
         if lam is not None:
-            sol = solve_couette(lam, eps, alpha)
+            sol = solve_couette(lam, eps, alpha, rheology)
             y = np.linspace(0.0, 1.0, points)
             result.update({"lambda": lam, "k1": sol.k1, "two_zone": sol.two_zone,
                            "static_height": sol.static_height, "y": y,
@@ -121,13 +244,16 @@ def couette(eps: float = typer.Option(..., "--eps", help="ε = ρ g d / P0"),
 def poiseuille(beta: float = typer.Option(..., "--beta", help="β = sqrt(-K H / P0)"),
                lam: float = typer.Option(..., "--lambda", help="Λ = H/d"),
                variant: PoiseuilleVariant = typer.Option(PoiseuilleVariant.consistent, "--variant"),
-               points: int = typer.Option(101, "--points", min=2, help="profile points in y* ∈ [0, 1]"),
-               as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout")) -> None:
+               mu_s: float = MuSOption, mu_2: float = Mu2Option, i0: float = I0Option,
+               points: int = PointsOption, as_json: bool = JsonOption) -> None:
     """Plane Poiseuille without gravity (§5.4): Umax, plug and profile u*(y*) of one variant."""
     def build() -> dict[str, Any]:
-        sol = solve_poiseuille(beta, lam, variant.value)
+        check_options(beta=beta, **{"lambda": lam})
+        rheology = rheology_from(mu_s, mu_2, i0)
+        sol = solve_poiseuille(beta, lam, variant.value, rheology)
         y = np.linspace(0.0, 1.0, points)
-        return {"variant": variant.value, "beta": beta, "lambda": lam, "u_max": sol.u_max,
+        return {"variant": variant.value, "beta": beta, "lambda": lam,
+                "mu_s": mu_s, "mu_2": mu_2, "I0": i0, "u_max": sol.u_max,
                 "flows": sol.flows, "plug_half_width": sol.plug_half_width,
                 "y": y, "u": sol.velocity(y)}
     _run(build, as_json, f"plane Poiseuille, {variant.value} variant (thesis §5.4)")
@@ -142,10 +268,18 @@ def contact(d: float = typer.Option(..., "--d", help="grain diameter [m]"),
             kt_ratio: Optional[float] = typer.Option(None, "--kt-ratio",
                                                      help="k_t/k_n (default: the bound 2.12)"),
             dt_fraction: float = typer.Option(1.0 / 50.0, "--dt-fraction", help="dt / t_c"),
-            as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout")) -> None:
+            as_json: bool = JsonOption) -> None:
     """Spring-dashpot parameters (§2.4): k_n, γ_n, k_t bound and time step from (e_n, t_c)."""
-    _run(lambda: contact_parameters(d, density, en, tc, pair.value, kt_ratio, dt_fraction).to_dict(),
-         as_json, "contact parameters (thesis §2.4)")
+    def build() -> dict[str, Any]:
+        check_options(d=d, density=density, tc=tc, kt_ratio=kt_ratio, dt_fraction=dt_fraction)
+        if pair is ContactPair.grain_grain:
+            require(MIN_GRAIN_GRAIN_RESTITUTION < en <= 1.0, "--en", en,
+                    f"({MIN_GRAIN_GRAIN_RESTITUTION:.4g}, 1]",
+                    "below e^-π the same k_n and damping make the grain-wall contact overdamped")
+        else:
+            require(0.0 < en <= 1.0, "--en", en, "(0, 1]", "e_n = 0 needs infinite damping")
+        return contact_parameters(d, density, en, tc, pair.value, kt_ratio, dt_fraction).to_dict()
+    _run(build, as_json, "contact parameters (thesis §2.4)")
 
 
 def _read_flow_rates(path: Path) -> tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
@@ -170,14 +304,16 @@ def beverloo(d: float = typer.Option(..., "--d", help="grain diameter [m]"),
              ly: List[float] = typer.Option([], "--ly", help="rectangular orifice side L_ty [m] (repeat)"),
              C: float = typer.Option(0.58, "--C", help="Beverloo constant C"),
              k: float = typer.Option(1.4, "--k", help="Beverloo constant k"),
-             dim: int = typer.Option(3, "--dim", help="3 (Q ∝ (D-kd)^5/2) or 2 ((D-kd)^3/2)"),
+             dim: int = typer.Option(3, "--dim", min=2, max=3, help="3 (Q ∝ (D-kd)^5/2) or 2 ((D-kd)^3/2)"),
              fit: Optional[Path] = typer.Option(None, "--fit", help="CSV D,Q[,sigma]: fit C and k"),
-             as_json: bool = typer.Option(False, "--json", help="one JSON object on stdout")) -> None:
+             as_json: bool = JsonOption) -> None:
     """Beverloo flow rate Q [grains/s] (3.16) at given orifices, and/or a fit of (C, k) to data.
 
-    Rectangular orifices (--lx/--ly pairs) use the hydraulic diameter 2 Lx Ly/(Lx + Ly).
+    Rectangular orifices (--lx/--ly pairs) use the hydraulic diameter 2 Lx Ly/(Lx + Ly). An orifice
+    D <= k d gives Q = 0 (no flow through fewer than k grains).
     """
     def build() -> dict[str, Any]:
+        check_options(d=d, phi=phi, orifice=list(orifice), lx=list(lx), ly=list(ly), C=C, k=k)
         if len(lx) != len(ly):
             raise DomainError(f"len(--ly) = {len(ly)} is outside {{len(--lx) = {len(lx)}}}: "
                               "rectangular orifices need one --ly per --lx")

@@ -68,7 +68,8 @@ class MuIClosure:
 
         * ``sqrt``  : sqrt(|γ̇|² + δ²) (sedFoam; smooth);
         * ``floor`` : max(|γ̇|, γ_min) (the thesis's gammaMin, Annex A);
-        * ``clip``  : max(|γ̇|, µ(I)P/η_max), i.e. η = min(µ(I)P/|γ̇|, η_max) (Basilisk).
+        * ``clip``  : max(|γ̇|, µ(I)P/η_max), i.e. η ≈ min(µ(I)P/|γ̇|, η_max) (Basilisk). As I is
+          then taken at |γ̇|_r, a plug gets η = η_max µ(I_r)/µ(I), a little above η_max (< µ2/µs).
         """
         if self.kind == "sqrt":
             return ufl.sqrt(rate_sq + self.delta**2)

@@ -205,17 +205,22 @@ def _run(build: Callable[[], dict[str, Any]], as_json: bool, title: str) -> None
     _emit(result, as_json, title)
 
 
-MuSOption = typer.Option(GLASS_BEADS.mu_s, "--mu-s", help="µs of µ(I) (default: glass beads)")
-Mu2Option = typer.Option(GLASS_BEADS.mu_2, "--mu-2", help="µ2 of µ(I) (default: glass beads)")
-I0Option = typer.Option(GLASS_BEADS.I0, "--i0", help="I0 of µ(I) (default: glass beads)")
+def _in(option: str, text: str) -> str:
+    """Help text of ``option`` with its allowed range."""
+    return f"{text}; in {RANGES[option].text()}"
+
+
+MuSOption = typer.Option(GLASS_BEADS.mu_s, "--mu-s", help=_in("--mu-s", "µs of µ(I) (default: glass beads)"))
+Mu2Option = typer.Option(GLASS_BEADS.mu_2, "--mu-2", help=_in("--mu-2", "µ2 of µ(I) (default: glass beads), > µs"))
+I0Option = typer.Option(GLASS_BEADS.I0, "--i0", help=_in("--i0", "I0 of µ(I) (default: glass beads)"))
 PointsOption = typer.Option(101, "--points", min=2, max=100_001, help="profile points in y* ∈ [0, 1]")
 JsonOption = typer.Option(False, "--json", help="one JSON object on stdout")
 
 
 @theory_app.command()
-def couette(eps: float = typer.Option(..., "--eps", help="ε = ρ g d / P0"),
-            alpha: float = typer.Option(..., "--alpha", help="α = U0 / sqrt(P0/ρs)"),
-            lam: Optional[float] = typer.Option(None, "--lambda", help="Λ = H/d; prints the profile"),
+def couette(eps: float = typer.Option(..., "--eps", help=f"ε = ρ g d / P0; in {{0}} ∪ [{MIN_POSITIVE_EPS:g}, {RANGES['--eps'].hi:g}]"),
+            alpha: float = typer.Option(..., "--alpha", help=_in("--alpha", "α = U0 / sqrt(P0/ρs)")),
+            lam: Optional[float] = typer.Option(None, "--lambda", help=_in("--lambda", "Λ = H/d; prints the profile")),
             mu_s: float = MuSOption, mu_2: float = Mu2Option, i0: float = I0Option,
             points: int = PointsOption, as_json: bool = JsonOption) -> None:
     """Plane Couette with gravity (§5.3): Λ_c and, with --lambda, the velocity profile u*(y*)."""
@@ -241,8 +246,8 @@ def couette(eps: float = typer.Option(..., "--eps", help="ε = ρ g d / P0"),
 
 
 @theory_app.command()
-def poiseuille(beta: float = typer.Option(..., "--beta", help="β = sqrt(-K H / P0)"),
-               lam: float = typer.Option(..., "--lambda", help="Λ = H/d"),
+def poiseuille(beta: float = typer.Option(..., "--beta", help=_in("--beta", "β = sqrt(-K H / P0)")),
+               lam: float = typer.Option(..., "--lambda", help=_in("--lambda", "Λ = H/d")),
                variant: PoiseuilleVariant = typer.Option(PoiseuilleVariant.consistent, "--variant"),
                mu_s: float = MuSOption, mu_2: float = Mu2Option, i0: float = I0Option,
                points: int = PointsOption, as_json: bool = JsonOption) -> None:
@@ -260,14 +265,14 @@ def poiseuille(beta: float = typer.Option(..., "--beta", help="β = sqrt(-K H / 
 
 
 @theory_app.command()
-def contact(d: float = typer.Option(..., "--d", help="grain diameter [m]"),
-            density: float = typer.Option(..., "--density", help="grain density [kg/m³]"),
-            en: float = typer.Option(..., "--en", help="normal restitution e_n in (0, 1]"),
-            tc: float = typer.Option(..., "--tc", help="collision time t_c [s]"),
+def contact(d: float = typer.Option(..., "--d", help=_in("--d", "grain diameter [m]")),
+            density: float = typer.Option(..., "--density", help=_in("--density", "grain density [kg/m³]")),
+            en: float = typer.Option(..., "--en", help=f"normal restitution e_n; in ({MIN_GRAIN_GRAIN_RESTITUTION:.4g}, 1] (grain-grain), (0, 1] (grain-wall)"),
+            tc: float = typer.Option(..., "--tc", help=_in("--tc", "collision time t_c [s]")),
             pair: ContactPair = typer.Option(ContactPair.grain_grain, "--pair"),
             kt_ratio: Optional[float] = typer.Option(None, "--kt-ratio",
-                                                     help="k_t/k_n (default: the bound 2.12)"),
-            dt_fraction: float = typer.Option(1.0 / 50.0, "--dt-fraction", help="dt / t_c"),
+                                                     help=_in("--kt-ratio", "k_t/k_n (default: the bound 2.12)")),
+            dt_fraction: float = typer.Option(1.0 / 50.0, "--dt-fraction", help=_in("--dt-fraction", "dt / t_c")),
             as_json: bool = JsonOption) -> None:
     """Spring-dashpot parameters (§2.4): k_n, γ_n, k_t bound and time step from (e_n, t_c)."""
     def build() -> dict[str, Any]:
@@ -291,19 +296,19 @@ def _read_flow_rates(path: Path) -> tuple[np.ndarray, np.ndarray, Optional[np.nd
         Q = np.array([float(r["Q"]) for r in rows])
         sigma = np.array([float(r["sigma"]) for r in rows]) if rows and "sigma" in rows[0] else None
     except (OSError, KeyError, ValueError) as exc:
-        raise DomainError(f"fit file = {str(path)!r} is outside readable CSV files with columns "
-                          f"D,Q[,sigma]: {exc}") from exc
+        raise DomainError(f"--fit = {str(path)!r} is outside readable CSV files with columns "
+                          f"D,Q[,sigma]: {exc}") from None
     return D, Q, sigma
 
 
 @theory_app.command()
-def beverloo(d: float = typer.Option(..., "--d", help="grain diameter [m]"),
-             phi: float = typer.Option(0.6, "--phi", help="packing fraction at the orifice"),
-             orifice: List[float] = typer.Option([], "--orifice", help="orifice diameter D [m] (repeat)"),
-             lx: List[float] = typer.Option([], "--lx", help="rectangular orifice side L_tx [m] (repeat)"),
-             ly: List[float] = typer.Option([], "--ly", help="rectangular orifice side L_ty [m] (repeat)"),
-             C: float = typer.Option(0.58, "--C", help="Beverloo constant C"),
-             k: float = typer.Option(1.4, "--k", help="Beverloo constant k"),
+def beverloo(d: float = typer.Option(..., "--d", help=_in("--d", "grain diameter [m]")),
+             phi: float = typer.Option(0.6, "--phi", help=_in("--phi", "packing fraction at the orifice")),
+             orifice: List[float] = typer.Option([], "--orifice", help=_in("--orifice", "orifice diameter D [m] (repeat)")),
+             lx: List[float] = typer.Option([], "--lx", help=_in("--lx", "rectangular orifice side L_tx [m] (repeat)")),
+             ly: List[float] = typer.Option([], "--ly", help=_in("--ly", "rectangular orifice side L_ty [m] (repeat)")),
+             C: float = typer.Option(0.58, "--C", help=_in("--C", "Beverloo constant C")),
+             k: float = typer.Option(1.4, "--k", help=_in("--k", "Beverloo constant k")),
              dim: int = typer.Option(3, "--dim", min=2, max=3, help="3 (Q ∝ (D-kd)^5/2) or 2 ((D-kd)^3/2)"),
              fit: Optional[Path] = typer.Option(None, "--fit", help="CSV D,Q[,sigma]: fit C and k"),
              as_json: bool = JsonOption) -> None:

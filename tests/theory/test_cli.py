@@ -105,6 +105,7 @@ def run_error(*args: str) -> tuple[int, dict, str]:
     (["couette", "--eps", "0.01", "--alpha", "0.01", "--mu-s", "0.5", "--mu-2", "0.4"], "--mu-2 = 0.4 is outside (--mu-s = 0.5, 5]"),
     (["poiseuille", "--beta", "1", "--lambda", "20", "--i0", "0"], "--i0 = 0.0 is outside [1e-06, 10]"),
     (["couette", "--eps", "nan", "--alpha", "0.01"], "--eps = nan is outside [0, 10]"),
+    (["beverloo", "--d", "5e-4", "--fit", "/nonexistent/q.csv"], "--fit = '/nonexistent/q.csv' is outside readable CSV"),
 ])
 def test_out_of_domain_exits_2_naming_the_option(args: list, needle: str) -> None:
     code, error, _ = run_error(*args)

@@ -24,6 +24,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from orchestrator.cli.output import fail
 from orchestrator.theory import GLASS_BEADS, DomainError, MuIRheology
 from orchestrator.theory.contact import contact_parameters
 from orchestrator.theory.couette import (critical_lambda, lambda_c_power_law, lambda_c_simplified,
@@ -181,13 +182,6 @@ def as_option_message(message: str) -> str:
     return f"{THEORY_NAMES[name]} = {rest}" if sep and name in THEORY_NAMES else message
 
 
-def _fail(message: str, exit_code: int, as_json: bool) -> None:
-    if as_json:
-        typer.echo(json.dumps({"status": "error", "error": message, "exit_code": exit_code}))
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(exit_code)
-
-
 def _run(build: Callable[[], dict[str, Any]], as_json: bool, title: str) -> None:
     """Evaluate ``build`` and print it: a DomainError exits 2, a numerical failure or NaN exits 1."""
     try:
@@ -195,12 +189,12 @@ def _run(build: Callable[[], dict[str, Any]], as_json: bool, title: str) -> None
             warnings.simplefilter("ignore", RuntimeWarning)  # NaN is caught below, not warned about
             result = build()
     except DomainError as exc:
-        _fail(as_option_message(str(exc)), 2, as_json)
+        fail(as_option_message(str(exc)), 2, as_json)
     except (ArithmeticError, ValueError, RuntimeError) as exc:
-        _fail(f"{title}: the computation failed for these inputs ({type(exc).__name__}: {exc}); "
+        fail(f"{title}: the computation failed for these inputs ({type(exc).__name__}: {exc}); "
               "nothing printed", 1, as_json)
     if _has_nan(result):
-        _fail(f"{title}: not representable in double precision for these inputs (NaN in the "
+        fail(f"{title}: not representable in double precision for these inputs (NaN in the "
               "result, e.g. a flowing layer far thinner than a grain); nothing printed", 1, as_json)
     _emit(result, as_json, title)
 

@@ -1,4 +1,4 @@
-"""Plane Poiseuille without gravity: convergence to the consistent variant (PHYSICS.md §4)."""
+"""Plane Poiseuille without gravity: convergence to the consistent variant (docs/theory.md, plane Poiseuille)."""
 
 from __future__ import annotations
 

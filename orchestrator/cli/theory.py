@@ -147,6 +147,9 @@ THEORY_NAMES = {"beta": "--beta", "lambda": "--lambda", "eps": "--eps", "alpha":
                 "e_n": "--en", "t_c": "--tc", "d": "--d", "density": "--density", "mu_s": "--mu-s",
                 "mu_2": "--mu-2", "I0": "--i0", "phi": "--phi", "kt_ratio": "--kt-ratio"}
 
+#: numpy's polyfit warning (np.exceptions from numpy 1.25, Debian 13; np before, Debian 12)
+RANK_WARNING = getattr(np, "exceptions", np).RankWarning
+
 #: e_n of a grain-grain contact: its k_n and damping per unit mass, applied to a grain-wall pair
 #: (twice the reduced mass), are overdamped once ln² e_n >= π² (e_n <= e^-π)
 MIN_GRAIN_GRAIN_RESTITUTION = math.exp(-math.pi)
@@ -187,10 +190,11 @@ def _run(build: Callable[[], dict[str, Any]], as_json: bool, title: str) -> None
     try:
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # NaN is caught below, not warned about
+            warnings.simplefilter("ignore", RANK_WARNING)    # a too-short fit is refused with a message
             result = build()
     except DomainError as exc:
         fail(as_option_message(str(exc)), 2, as_json)
-    except (ArithmeticError, ValueError, RuntimeError) as exc:
+    except (ArithmeticError, ValueError, RuntimeError, TypeError) as exc:
         fail(f"{title}: the computation failed for these inputs ({type(exc).__name__}: {exc}); "
               "nothing printed", 1, as_json)
     if _has_nan(result):
@@ -289,9 +293,12 @@ def _read_flow_rates(path: Path) -> tuple[np.ndarray, np.ndarray, Optional[np.nd
         D = np.array([float(r["D"]) for r in rows])
         Q = np.array([float(r["Q"]) for r in rows])
         sigma = np.array([float(r["sigma"]) for r in rows]) if rows and "sigma" in rows[0] else None
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, TypeError) as exc:  # TypeError: a short row gives None
         raise DomainError(f"--fit = {str(path)!r} is outside readable CSV files with columns "
                           f"D,Q[,sigma]: {exc}") from None
+    require(D.size > 0, "--fit", str(path), "CSV files with at least one data row")
+    for value in D:
+        RANGES["--orifice"].check("--fit column D", float(value))
     return D, Q, sigma
 
 

@@ -112,6 +112,19 @@ def test_out_of_domain_exits_2_naming_the_option(args: list, needle: str) -> Non
     assert code == 2 and needle in error["error"]
 
 
+@pytest.mark.parametrize("content, needle", [
+    ("D,Q\n", "at least one data row"),
+    ("D,Q,sigma\n0.003,1\n0.004,2,0\n", "readable CSV files"),           # a short row
+    ("D,Q\n1e300,1e300\n2e300,1\n3e300,1\n", "--fit column D = 1e+300 is outside (0, 100] m"),
+    ("D,Q\n0.003,100\n", "n_points = 1"),
+])
+def test_bad_fit_files_exit_2(tmp_path: Path, content: str, needle: str) -> None:
+    data = tmp_path / "q.csv"
+    data.write_text(content)
+    code, error, _ = run_error("beverloo", "--d", "5e-4", "--fit", str(data))
+    assert code == 2 and needle in error["error"]
+
+
 def test_a_result_that_is_not_representable_exits_1_instead_of_printing_nan() -> None:
     """ε = 10, α = 100 are both in range, but Λ = 1e6 puts a flowing layer far thinner than a
     grain on a 1e6-grain static bed: the closed form's last point is 0/0 in double precision."""

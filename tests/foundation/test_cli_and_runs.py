@@ -146,3 +146,62 @@ def test_validate_shows_derived_groups_without_running(tmp_path):
     assert out["derived"]["eps"] == pytest.approx(0.6 * 2500 * 9.81 * 5e-4 / 1000)
     assert out["derived"]["alpha"] == pytest.approx(0.1 / (1000 / 2500) ** 0.5)
     assert out["run_dir_name"].startswith("couette_analytic-") and not list(tmp_path.iterdir())
+
+
+def test_analytic_poiseuille_names_its_variants_like_the_fenicsx_engine(tmp_path):
+    """One set of reference names (orchestrator.theory.channel): β = 1 is beyond the thesis
+    variant's asymptote, so it is 'thesis_undefined', as the fenicsx engine reports it."""
+    res = grainflow("run", str(SCENES / "poiseuille_analytic.toml"), "--out", str(tmp_path), "--json",
+                    cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert "beta = 1.0 is outside" in out["thesis_undefined"] and "u_max_thesis" not in out
+    assert out["flows_consistent"] is True and out["u_max"] == out["u_max_consistent"] > 0.0
+    profile = pd.read_csv(Path(out["run_dir"]) / "profile.csv")
+    assert profile["u"].max() == pytest.approx(out["u_max"], rel=1e-6)
+    assert not (Path(out["run_dir"]) / "profile_thesis.csv").exists()
+
+
+def test_validate_prints_units_beside_the_derived_values(tmp_path):
+    text = grainflow("validate", str(SCENES / "silo_small.toml"), cwd=tmp_path).stdout
+    lines = {line.split()[0]: line for line in text.splitlines()[1:]}
+    assert lines["grain_grain.kn"].endswith("[N/m]") and lines["time_step"].endswith("[s]")
+    assert lines["grain_grain.gamma_n"].endswith("[1/s]") and lines["grain_mass"].endswith("[kg]")
+    assert lines["dt_over_tc"].endswith("(dimensionless)")
+    out = json.loads(grainflow("validate", str(SCENES / "silo_small.toml"), "--json", cwd=tmp_path).stdout)
+    assert out["units"]["grain_wall.kn"] == "N/m" and out["units"]["dt_over_tc"] == "1"
+    assert len(out["units"]) == 18 and all(out["units"].values())  # every derived value has its unit
+
+
+@pytest.mark.parametrize("command", [
+    ("run", str(SCENES / "couette_analytic.toml"), "--out", "{file}"),  # --out is an existing file
+    ("run", str(SCENES / "couette_analytic.toml"), "--out", "/sys/grainflow-results"),  # not writable, even as root
+    ("report", "{run}", "--out", "{file}"),
+    ("run", "--no-such-option"),  # a usage error is one JSON object too
+])
+def test_path_and_usage_errors_are_a_message_and_exit_2_never_a_traceback(tmp_path, command):
+    existing_file = tmp_path / "a-file"
+    existing_file.write_text("")
+    run_dir = json.loads(grainflow("run", str(SCENES / "couette_analytic.toml"), "--out", str(tmp_path / "r"),
+                                   "--json", cwd=tmp_path).stdout)["run_dir"]
+    args = [a.format(file=existing_file, run=run_dir) for a in command]
+    for as_json in (False, True):
+        res = grainflow(*args, *(["--json"] if as_json else []), cwd=tmp_path)
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        if as_json:
+            out = json.loads(res.stdout)
+            assert out["status"] == "error" and out["exit_code"] == 2 and out["error"]
+        else:
+            assert "rror" in res.stderr and not res.stdout
+
+
+def test_report_overlays_the_reference_it_promises():
+    """report/__init__.py promises: Couette, or the consistent Poiseuille variant; none for the inlet."""
+    from orchestrator.report.figures import semi_analytic_profile
+    from orchestrator.scene import load_scene
+    from orchestrator.theory.poiseuille import solve_poiseuille
+
+    y, u = semi_analytic_profile(load_scene(SCENES / "poiseuille_analytic.toml"))
+    consistent = solve_poiseuille(1.0, 20.0, "consistent")  # the scene's β = 1, Λ = 20
+    assert u == pytest.approx(consistent.velocity(y), rel=1e-12, abs=1e-15)
+    assert semi_analytic_profile(load_scene(SCENES / "channel_fenicsx.toml")) is None

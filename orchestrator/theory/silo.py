@@ -19,6 +19,11 @@ from .errors import require, require_all
 G = 9.81
 """Standard gravity used by the thesis [m/s²]."""
 
+BEVERLOO_C = 0.58
+"""Beverloo's discharge coefficient C for spheres, the literature's value (Nedderman 1992) [-]."""
+BEVERLOO_K = 1.4
+"""Beverloo's empty-annulus coefficient k for spheres, the literature's value [-]."""
+
 
 # ----------------------------------------------------------------------------- fit result
 
@@ -180,7 +185,8 @@ def beverloo_flow_rate(D: ArrayLike, d: float, C: float, k: float, phi: float,
     Q = C n sqrt(g) (D - k d)^(3/2) in 2-D (n per m², a slot of width D in a monolayer).
 
     D is the orifice (hydraulic) diameter [m]; Q = 0 for D <= k d, where the law has no meaning
-    (clogging). The thesis fits k = 1.47 ± 0.05, C = 1.7 with φ = 0.5; literature C ≈ 0.58, k ≈ 1.4.
+    (clogging). The thesis fits k = 1.47 ± 0.05, C = 1.7 with φ = 0.5; the literature's values are
+    :data:`BEVERLOO_C` and :data:`BEVERLOO_K`.
     """
     D = np.asarray(D, dtype=float)
     n = number_density(phi, d, dim)

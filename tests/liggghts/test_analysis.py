@@ -125,3 +125,68 @@ def test_snapshot_series_window_equals_a_pass_over_only_those_snapshots():
     # overlaps were sampled on snapshots 0, 2, 4, 6, 8 of the whole run: 4 and 6 are in the window
     assert steady.overlap_mean.size == 2
     assert whole.window(1.0, 2.0).snapshots == 0 and np.isnan(whole.window(1.0, 2.0).profiles).all()
+
+
+def _flow_table(rate: float, opening: float, t_end: float = 0.5) -> "pd.DataFrame":
+    """A discharge that starts ``opening`` s after the orifice opens, then runs at ``rate``/s."""
+    import pandas as pd
+
+    t = np.linspace(0.0, t_end, 501)
+    count = np.floor(np.maximum(t - opening, 0.0) * rate)
+    return pd.DataFrame({"t": t, "count": count, "mass": count * 1e-7, "atoms": np.full(t.size, 1500),
+                         "inside": 1500 - np.minimum(count, 80)})
+
+
+def test_flow_metrics_of_a_known_discharge(tmp_path):
+    """An engine-agnostic flow table at 2000 grains/s after a 0.05 s start: Q to the quantisation
+    of the count (one grain in a block of ≥ 40 ms is < 0.05 % of it), the window after the start,
+    the N range, and the tables every engine writes."""
+    import pandas as pd
+
+    from orchestrator.analysis.silo import flow_metrics
+    from orchestrator.io.rundir import RunDirectory
+
+    from .conftest import scene
+
+    run = RunDirectory(tmp_path, scene("silo_small"))
+    metrics, window = flow_metrics(run, _flow_table(2000.0, 0.05))
+    assert metrics["flow_rate_grains_per_s"] == pytest.approx(2000.0, rel=5e-4)
+    assert metrics["flow_rate_kg_per_s"] == pytest.approx(2000.0 * 1e-7, rel=5e-4)
+    # MSER discards at most the first half of the record
+    assert 0.05 <= window[0] <= 0.25 and window[1] == 0.5 and metrics["steady_window_s"] == list(window)
+    assert metrics["n_grains_min"] == metrics["n_grains_max"] == 1500 and metrics["n_grains_in_silo_min"] == 1420
+    assert metrics["grains_discharged"] == 900
+    blocks = pd.read_csv(run.tables / "flow_rate_blocks.csv")
+    assert len(blocks) == 10 and np.allclose(blocks["rate_grains_per_s"], 2000.0, rtol=0.03)
+    assert list(pd.read_csv(run.tables / "flow.csv").columns) == ["t", "count", "mass", "atoms", "inside"]
+    assert (run.figures / "discharge.png").exists() and (run.figures / "n_grains.png").exists()
+    with pytest.raises(ValueError, match="no column inside"):
+        flow_metrics(run, _flow_table(2000.0, 0.05).drop(columns="inside"))
+
+
+def test_particle_metrics_of_a_simple_cubic_lattice(tmp_path):
+    """Grains of a simple cubic lattice of spacing d fill the box: φ above the orifice is π/6
+    exactly (the orifice's edges fall between lattice columns, the slab holds one whole layer),
+    grains touch without overlapping, and Beverloo's yardstick uses that measured φ."""
+    from orchestrator.analysis.silo import discharge_metrics, literature_flow_rate, silo_probe
+    from orchestrator.analysis.silo_snapshots import SiloSnapshotSeries
+    from orchestrator.io.rundir import RunDirectory
+
+    from .conftest import scene
+
+    silo = scene("silo_small", "outputs=['flow_rate', 'orifice_packing']")
+    d, geo = silo.material.diameter, silo.geometry
+    run = RunDirectory(tmp_path, silo)
+    xs = np.arange(0.5, 12) * d  # the box is 12 d wide, the orifice [3.5 d, 8.5 d]
+    x, y, z = (a.ravel() for a in np.meshgrid(xs, xs, np.arange(0.5, 10) * d, indexing="ij"))
+    series = SiloSnapshotSeries(silo_probe(silo, expected_fill=10 * d, planned_snapshots=20, radii=True))
+    t_open = 0.1
+    for k in range(20):
+        series.add(t_open + 0.025 * k, x, y, z, None, np.full(x.size, d / 2))
+    metrics = discharge_metrics(silo, run, _flow_table(2000.0, 0.05), series, t_open, assumed_packing=0.6)
+    assert metrics["orifice_packing_fraction"] == pytest.approx(math.pi / 6, rel=1e-12)
+    assert 0 < metrics["orifice_packing_samples"] < 20  # only the snapshots in the steady window
+    # touching grains: overlaps are rounding errors of the lattice positions (≈ 1e-16 d)
+    assert metrics["max_overlap_over_d"] < 1e-12 and metrics["snapshots"] == 20
+    assert metrics["flow_rate_beverloo_literature"] == pytest.approx(literature_flow_rate(silo, math.pi / 6), rel=1e-12)
+    assert geo.orifice_x == 5 * d and (run.tables / "orifice_packing.csv").exists()

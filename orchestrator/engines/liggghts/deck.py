@@ -17,12 +17,12 @@ from typing import Any
 import jinja2
 
 import orchestrator
+from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
 from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
 from orchestrator.scene.derived import DemContact, dem_contact
-from orchestrator.theory.silo import beverloo_flow_rate, hydraulic_diameter
 
 #: Packing fraction assumed to turn a fill height into a grain count (random loose–close packing).
 FILL_PACKING = 0.6
@@ -39,8 +39,6 @@ RECYCLE_FRACTION = 2e-3
 #: ... and at most this long [s], so grains falling from the deletion level do not reach the catch plane.
 MAX_CHUNK_TIME = 2e-3
 MIN_CHUNK_STEPS = 50
-#: Beverloo constants of the literature (PHYSICS.md §2), only used to size the recycling step.
-BEVERLOO_C, BEVERLOO_K = 0.58, 1.4
 #: Samples of the cumulative count over the discharge, and default particle snapshots.
 FLOW_SAMPLES = 500
 DEFAULT_SNAPSHOTS = 100
@@ -50,8 +48,6 @@ DUMP_FILE = "dump.grains"
 JANSSEN_FILE = "janssen.dump"
 JANSSEN_TIME = 5e-3  # s, after settling, orifice closed
 JANSSEN_SNAPSHOTS = 10
-#: Slab above the orifice where the packing fraction is measured [grain diameters].
-PACKING_SLAB = 1.0
 #: Collision: the grains start this fraction of t_c × closing speed apart, and the run lasts
 #: until this many t_c after the expected end of contact.
 COLLISION_GAP = 0.25
@@ -210,12 +206,7 @@ def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
 def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
     """Steps between two recycling operations: Beverloo's Q (literature C, k) × chunk ≤
     RECYCLE_FRACTION × N, and chunk ≤ MAX_CHUNK_TIME."""
-    geo = scene.geometry
-    d = scene.material.diameter
-    q_estimate = float(
-        beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), d, BEVERLOO_C, BEVERLOO_K,
-                           FILL_PACKING, g=scene.gravity)
-    )
+    q_estimate = literature_flow_rate(scene, FILL_PACKING)
     chunk_time = MAX_CHUNK_TIME
     if q_estimate > 0:
         chunk_time = min(chunk_time, RECYCLE_FRACTION * n_grains / q_estimate)
@@ -249,7 +240,7 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
     n_chunks = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
     discharge_steps = n_chunks * chunk_steps
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
-    x0, x1, y0, y1 = geom.orifice_bounds(geo)
+    x0, x1, y0, y1 = orifice_bounds(geo)
     # lateral limits of insertion regions: grains entirely inside the walls (not needed if periodic)
     xlo, xhi = (0.0, geo.width_x) if geo.periodic_x else (r, geo.width_x - r)
     ylo, yhi = (0.0, geo.width_y) if geo.periodic_y else (r, geo.width_y - r)

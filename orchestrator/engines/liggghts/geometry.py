@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from orchestrator.analysis.silo import orifice_bounds
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.scene import SiloGeometry
 
@@ -44,12 +45,6 @@ def rectangle_grid_triangles(xs: NDArray[np.float64], ys: NDArray[np.float64], z
             d = (xs[i], ys[j + 1], z)
             triangles += [(a, b, c), (a, c, d)]
     return np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
-
-
-def orifice_bounds(geo: SiloGeometry) -> tuple[float, float, float, float]:
-    """(x0, x1, y0, y1) of the orifice [m]."""
-    cx, cy = geo.center
-    return (cx - geo.orifice_x / 2, cx + geo.orifice_x / 2, cy - geo.orifice_y / 2, cy + geo.orifice_y / 2)
 
 
 def _break_points(lo: float, hi: float, width: float) -> NDArray[np.float64]:

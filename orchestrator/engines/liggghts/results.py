@@ -1,4 +1,10 @@
-"""What a LIGGGHTS run's outputs say: collision e_n and t_c, silo discharge, packing, profiles.
+"""LIGGGHTS's output files turned into the inputs of the engine-agnostic analysis.
+
+``work/collision.txt`` becomes the trajectory table of
+:func:`~orchestrator.analysis.collision.collision_metrics`; ``work/flow.txt`` the flow table and
+``work/dump.grains`` the snapshot series of :mod:`orchestrator.analysis.silo`, which computes the
+silo metrics, tables and figures as it does for any DEM engine. What only LIGGGHTS measures here
+(the screen's markers, the Janssen wall forces of ``work/janssen.dump``) is analysed here too.
 
 Kept apart from :mod:`.engine` so that this heavier stack (pandas, matplotlib, the analysis
 functions) is imported in the background while LIGGGHTS runs, not after it.
@@ -15,68 +21,30 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.analysis import figures
-from orchestrator.analysis.collision import measure_collision
-from orchestrator.analysis.discharge import block_average_rate, steady_window
+from orchestrator.analysis.collision import collision_metrics
 from orchestrator.analysis.janssen import load_balance, solid_volume, wall_stress_profile
-from orchestrator.analysis.packing import time_average
-from orchestrator.analysis.profiles import fit_b_of_z, peak_position
+from orchestrator.analysis.silo import discharge_metrics, silo_probe
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
-from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_FORCE_COLUMN, JANSSEN_FILE, PACKING_SLAB,
-                                              Deck, wall_force_columns)
+from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_FORCE_COLUMN, JANSSEN_FILE, Deck,
+                                              wall_force_columns)
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
-from orchestrator.scene.derived import dem_contact
-from orchestrator.theory.silo import (beverloo_flow_rate, equivalent_radius, fit_janssen_wall_stress,
-                                      hydraulic_diameter, janssen_coefficients)
-
-#: Default heights of the velocity profiles above the orifice [grain diameters].
-PROFILE_HEIGHTS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
-#: Q(t) in the figure is shown over windows of this many seconds.
-RATE_FIGURE_WINDOW = 0.01
-#: Overlap statistics are sampled on about this many snapshots of the planned discharge.
-OVERLAP_SNAPSHOTS = 100
+from orchestrator.theory.silo import equivalent_radius, fit_janssen_wall_stress, janssen_coefficients
 
 _FILLED = re.compile(r"grainflow: filled (\d+) grains")
 _OPENED = re.compile(r"grainflow: opened at t = (\S+) s")
 
 
 def analyse_collision(scene: Scene, run: RunDirectory) -> dict[str, Any]:
-    """e_n and t_c measured from ``work/collision.txt`` against the requested values."""
+    """e_n and t_c measured from ``work/collision.txt`` (see :func:`~orchestrator.analysis.collision.collision_metrics`)."""
     geo = scene.geometry
     assert isinstance(geo, CollisionGeometry)
     data = np.loadtxt(run.work / "collision.txt", comments="#", ndmin=2)
-    contact = dem_contact(scene)
-    d = scene.material.diameter
-    if geo.target == "wall":
-        t, separation, velocity = data[:, 0], data[:, 1], data[:, 2]
-        distance, pair = d / 2, contact.grain_wall
-        table = pd.DataFrame({"t": t, "z1": data[:, 1], "vz1": data[:, 2]})
-    else:
-        t, separation, velocity = data[:, 0], data[:, 2] - data[:, 1], data[:, 4] - data[:, 3]
-        distance, pair = d, contact.grain_grain
-        table = pd.DataFrame({"t": t, "z1": data[:, 1], "z2": data[:, 2], "vz1": data[:, 3], "vz2": data[:, 4]})
-    run.write_table("collision_trajectory", table)
-    try:
-        m = measure_collision(t, separation, distance, velocity)
-    except ValueError as exc:  # e.g. a time step so large that the grains jump through each other
-        raise SolverError(f"collision not resolved by the trajectory ({exc}); dt/t_c = "
-                          f"{contact.time_step / pair.contact_time:.3g}") from None
-    return {
-        "target": geo.target,
-        "restitution_requested": pair.restitution,
-        "restitution_measured": m.restitution,
-        "restitution_relative_error": m.restitution / pair.restitution - 1.0,
-        "contact_time_requested": pair.contact_time,
-        "contact_time_measured": m.contact_time,
-        "contact_time_relative_error": m.contact_time / pair.contact_time - 1.0,
-        "impact_velocity": -m.velocity_in,
-        "time_step": contact.time_step,
-        "dt_over_tc": contact.time_step / pair.contact_time,
-    }
+    names = ["t", "z1", "vz1"] if geo.target == "wall" else ["t", "z1", "z2", "vz1", "vz2"]
+    return collision_metrics(scene, run, pd.DataFrame(data[:, :len(names)], columns=names))
 
 
 def _marker(pattern: re.Pattern[str], screen: str, what: str) -> str:
@@ -110,19 +78,14 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
         "time_step": dt,
         "particle_steps_per_second": poured * outcome_steps(outcome) / outcome.wall_seconds,
     }
-    window: Optional[tuple[float, float]] = None
-    if scene.wants(Output.FLOW_RATE):
-        window_metrics, window = _flow_metrics(run, t_open)
-        metrics.update(window_metrics)
     if deck.meta["janssen"]:
         metrics.update(analyse_janssen(scene, run, deck))
+    flow = read_flow(run, t_open) if scene.wants(Output.FLOW_RATE) else None
     if deck.meta["dump_columns"]:
         series = series if series is not None else reduce_dump(scene, run, deck)
-        metrics.update(_particle_metrics(scene, run, series, t_open, window))
-    q_beverloo = float(beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), d, 0.58, 1.4,
-                                          metrics.get("orifice_packing_fraction") or FILL_PACKING,
-                                          g=scene.gravity))
-    metrics["flow_rate_beverloo_literature"] = q_beverloo  # C = 0.58, k = 1.4: a yardstick, not a fit
+    else:
+        series = None
+    metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
     return metrics
 
 
@@ -192,63 +155,19 @@ def outcome_steps(outcome: RunOutcome) -> int:
     return sum(int(n) for n in re.findall(r"Loop time of \S+ on \d+ procs for (\d+) steps", outcome.screen))
 
 
-def _flow_metrics(run: RunDirectory, t_open: float) -> tuple[dict[str, Any], tuple[float, float]]:
-    """Q and its CI in the automatic steady window, N range, from ``work/flow.txt``."""
+def read_flow(run: RunDirectory, t_open: float) -> pd.DataFrame:
+    """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt`` (LIGGGHTS's
+    ``time`` column kept beside ``t``, the time since the opening at ``t_open`` [s])."""
     data = np.loadtxt(run.work / "flow.txt", comments="#", ndmin=2)
     flow = pd.DataFrame(data, columns=["time", "count", "mass", "atoms", "inside"])
     flow["t"] = flow["time"] - t_open
-    run.write_table("flow", flow)
-    t, count = flow["t"].to_numpy(), flow["count"].to_numpy()
-    window = steady_window(t, count)
-    rate = block_average_rate(t, count, window.start, window.end)
-    mass_rate = block_average_rate(t, flow["mass"].to_numpy(), window.start, window.end)
-    run.write_table("flow_rate_blocks", pd.DataFrame({"block": range(len(rate.block_rates)),
-                                                      "rate_grains_per_s": rate.block_rates}))
-    steady = (t >= window.start) & (t <= window.end)
-    fig = figures.discharge_figure(t, count, window, rate.mean, rate.ci95, RATE_FIGURE_WINDOW)
-    run.save_figure("discharge", fig)
-    fig = figures.series_figure(t, flow["atoms"].to_numpy(), "grains in the simulation", "recycling keeps N")
-    run.save_figure("n_grains", fig)
-    metrics = {
-        "flow_rate_grains_per_s": rate.mean,
-        "flow_rate_ci95": rate.ci95,
-        "flow_rate_kg_per_s": mass_rate.mean,
-        "flow_rate_kg_per_s_ci95": mass_rate.ci95,
-        "flow_rate_block_length_s": rate.block_length,
-        "steady_window_s": [window.start, window.end],
-        "steady_window_criterion": window.criterion,
-        "grains_discharged": int(count[-1]),
-        "n_grains_min": int(flow["atoms"][steady].min()),
-        "n_grains_max": int(flow["atoms"][steady].max()),
-        "n_grains_in_silo_min": int(flow["inside"][steady].min()),
-        "n_grains_in_silo_max": int(flow["inside"][steady].max()),
-    }
-    return metrics, (window.start, window.end)
+    return flow
 
 
-def _profile_heights(geo: SiloGeometry, d: float, fill: float) -> np.ndarray:
-    heights = np.array([h * d for h in PROFILE_HEIGHTS if h * d < fill - 2 * d])
-    return heights if heights.size else np.array([d])
-
-
-def silo_probe(scene: Scene, deck: Deck) -> SiloProbe:
-    """What each dump snapshot of ``scene``'s run is reduced to."""
-    geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
-    d = scene.material.diameter
+def liggghts_probe(scene: Scene, deck: Deck) -> SiloProbe:
+    """The :func:`~orchestrator.analysis.silo.silo_probe` of ``scene``'s deck."""
     planned = deck.meta["discharge_time"] / (deck.meta["dump_every"] * deck.meta["time_step"])
-    return SiloProbe(
-        orifice=geom.orifice_bounds(geo),
-        slab_height=PACKING_SLAB * d,
-        heights=_profile_heights(geo, d, deck.meta["levels"]["expected_fill"]),
-        x_grid=np.arange(0.0, geo.width_x + 1e-12, d / 4),
-        band=d,
-        kernel=d / 2,
-        packing=scene.wants(Output.ORIFICE_PACKING),
-        profiles=scene.wants(Output.VELOCITY_PROFILES),
-        # is the stiffness stiff enough (mean overlap < 0.5 % d)? A sample of snapshots answers it
-        overlap_every=max(1, math.ceil(planned / OVERLAP_SNAPSHOTS)) if "radius" in deck.meta["dump_columns"] else 0,
-    )
+    return silo_probe(scene, deck.meta["levels"]["expected_fill"], planned, "radius" in deck.meta["dump_columns"])
 
 
 def reduce_dump(scene: Scene, run: RunDirectory, deck: Deck, writer_done: Optional[threading.Event] = None,
@@ -258,7 +177,7 @@ def reduce_dump(scene: Scene, run: RunDirectory, deck: Deck, writer_done: Option
     With ``writer_done`` the dump is followed while LIGGGHTS writes it, so this runs alongside
     the simulation; ``cancelled`` stops it early (the run failed: nothing will use the result).
     """
-    series = SiloSnapshotSeries(silo_probe(scene, deck))
+    series = SiloSnapshotSeries(liggghts_probe(scene, deck))
     vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
@@ -272,49 +191,3 @@ def reduce_dump(scene: Scene, run: RunDirectory, deck: Deck, writer_done: Option
         series.add(snap.timestep * dt, snap.column("x"), snap.column("y"), snap.column("z"),
                    column("vz"), column("radius"))
     return series
-
-
-def _particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries, t_open: float,
-                      window: Optional[tuple[float, float]]) -> dict[str, Any]:
-    """φ above the orifice, v_z profiles, b(z) and overlaps over the steady window's snapshots."""
-    geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
-    d = scene.material.diameter
-    cx = geo.center[0]
-    probe = series.probe
-    start, end = (t_open + window[0], t_open + window[1]) if window else (-math.inf, math.inf)
-    steady = series.window(start, end)
-    metrics: dict[str, Any] = {"snapshots": series.snapshots}
-    if steady.overlap_mean.size:
-        metrics.update(mean_overlap_over_d=float(np.mean(steady.overlap_mean)) / d,
-                       max_overlap_over_d=float(np.max(steady.overlap_max)) / d,
-                       overlap_snapshots=int(steady.overlap_mean.size))
-    t = steady.times - t_open
-    if probe.packing:
-        phi, sem, n = time_average(steady.packing)
-        run.write_table("orifice_packing", pd.DataFrame({"t": t, "phi": steady.packing}))
-        if n:
-            fig = figures.series_figure(t, steady.packing, "φ above the orifice",
-                                        f"slab 0 < z < {PACKING_SLAB:g} d over the orifice")
-            run.save_figure("orifice_packing", fig)
-        metrics.update(orifice_packing_fraction=phi, orifice_packing_sem=sem, orifice_packing_samples=n)
-    if steady.profiles is not None and steady.snapshots:
-        heights, x_grid, profiles = probe.heights, probe.x_grid, steady.profiles
-        fit = fit_b_of_z(heights, x_grid, profiles, cx)
-        rows = [{"z": z, "x": x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(x_grid, row)]
-        run.write_table("velocity_profiles", pd.DataFrame(rows))
-        run.write_table("kinematic_b", pd.DataFrame({"z": heights, "b": fit.b, "b_stderr": fit.b_stderr,
-                                                     "flux_per_depth": fit.flux}))
-        for name, fig in (("velocity_profiles", figures.profiles_figure(x_grid, profiles, fit, cx, d)),
-                          ("kinematic_b", figures.b_figure(fit, d))):
-            run.save_figure(name, fig)
-        finite = np.isfinite(fit.b)
-        metrics.update(
-            profile_heights_m=heights.tolist(),
-            profile_peak_offset_m=[peak_position(x_grid, row) - cx for row in profiles],
-            profile_peak_vz_m_per_s=[float(np.nanmin(row)) for row in profiles],
-            kinematic_b_m=[float(b) if np.isfinite(b) else None for b in fit.b],
-            kinematic_b_mean_m=float(np.mean(fit.b[finite])) if finite.any() else None,
-            profile_snapshots=steady.snapshots,
-        )
-    return metrics

@@ -167,3 +167,26 @@ def test_hertz_needs_a_modulus_liggghts_accepts():
     bad = hertz_collision(youngs_modulus=1e6)
     with pytest.raises(InputError, match=r"material.youngs_modulus = 1e\+06 Pa"):
         LiggghtsEngine().check(bad)
+
+
+def test_deck_plan_is_typed_and_matches_the_deck_text():
+    """The numbers the engine and the analysis read back are a frozen SiloPlan, and they are the
+    ones the deck runs (dump interval, chunk length, walls)."""
+    import dataclasses
+
+    from orchestrator.engines.liggghts.deck import CollisionPlan, SiloPlan
+
+    deck = build_deck(scene("silo_janssen"))
+    plan = deck.plan
+    assert isinstance(plan, SiloPlan)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.n_grains = 1  # type: ignore[misc]
+    commands = [" ".join(c.split()) for c in _commands(deck.text)]
+    assert f"dump grains all custom {plan.dump_every} dump.grains" in " ".join(commands) or not plan.dump_columns
+    assert f"run {plan.chunk_steps}" in commands
+    geo = scene("silo_janssen").geometry
+    assert sum(w.width for w in plan.side_walls) == pytest.approx(2 * (geo.width_x + geo.width_y))
+    assert plan.discharge_time == pytest.approx(plan.discharge_steps * plan.time_step)
+    assert plan.discharge_time >= scene("silo_janssen").numerics.duration
+    collision = build_deck(scene("collision_liggghts")).plan
+    assert isinstance(collision, CollisionPlan) and collision.simulated_time == collision.steps * collision.time_step

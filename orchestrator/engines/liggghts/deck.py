@@ -1,7 +1,10 @@
 """LIGGGHTS decks from a validated scene: a context of derived numbers, rendered by Jinja2.
 
-Everything the deck contains comes from the scene through :func:`silo_context` or
-:func:`collision_context`; the templates (``templates/liggghts/*.j2``) only lay it out. Only the
+Everything the deck contains comes from the scene through :func:`silo_settings` or
+:func:`collision_settings` (frozen dataclasses; :func:`template_context` flattens them into the
+Jinja context at the edge); the templates (``templates/liggghts/*.j2``) only lay it out. What the
+engine and the analysis need afterwards is the deck's typed :class:`SiloPlan` or
+:class:`CollisionPlan`. Only the
 scene's effects and outputs appear: no gravity fix without ``gravity``, ``tangential no_history``
 without ``friction``, ``nve`` (no angular integration) without ``rotation``, a dump only for
 outputs that need particles, with only their columns.
@@ -10,9 +13,9 @@ outputs that need particles, with only their columns.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import jinja2
 
@@ -96,12 +99,68 @@ def primes_from(start: int, count: int) -> list[int]:
 
 
 @dataclass(frozen=True)
+class SideWall:
+    """A plane side wall of the silo: its fix id, LIGGGHTS plane style, position and the
+    horizontal width of the box along it [m] (its share of the perimeter)."""
+
+    id: str
+    plane: str  # "xplane" or "yplane"
+    position: float
+    width: float
+
+
+@dataclass(frozen=True)
+class CollisionPlan:
+    """What the engine and the analysis need to know of a collision deck."""
+
+    time_step: float  # s
+    steps: int
+
+    @property
+    def simulated_time(self) -> float:
+        """Simulated time of the whole deck [s]."""
+        return self.steps * self.time_step
+
+
+@dataclass(frozen=True)
+class SiloPlan:
+    """What the engine and the analysis need to know of a silo deck (SI units)."""
+
+    time_step: float  # s
+    n_grains: int  # grains poured
+    steps: int  # planned in all (the pouring waves are an estimate)
+    discharge_steps: int
+    chunk_steps: int  # between two recycling operations
+    dump_columns: tuple[str, ...]  # of work/dump.grains; empty: no dump
+    dump_every: int  # steps between two snapshots
+    janssen: bool  # work/janssen.dump is written
+    side_walls: tuple[SideWall, ...]
+    levels: geom.SiloLevels
+    processors: tuple[int, int, int]
+
+    @property
+    def simulated_time(self) -> float:
+        """Simulated time of the whole deck [s] (an estimate: pouring waves vary)."""
+        return self.steps * self.time_step
+
+    @property
+    def discharge_time(self) -> float:
+        """Simulated time after the orifice opens [s]."""
+        return self.discharge_steps * self.time_step
+
+    @property
+    def planned_snapshots(self) -> float:
+        """Particle snapshots planned over the discharge."""
+        return self.discharge_steps / self.dump_every
+
+
+@dataclass(frozen=True)
 class Deck:
     """A rendered deck and the files it reads, plus the numbers the engine needs afterwards."""
 
     text: str
-    files: dict[str, str] = field(default_factory=dict)  # extra file name → content
-    meta: dict[str, Any] = field(default_factory=dict)
+    plan: Union[SiloPlan, CollisionPlan]
+    files: Mapping[str, str] = field(default_factory=dict)  # extra file name → content
 
     def write(self, folder: Path, name: str = "in.liggghts") -> list[Path]:
         """Write the deck and its text files into ``folder``; returns the paths."""
@@ -110,7 +169,28 @@ class Deck:
         return paths
 
 
-def _common(scene: Scene, contact: DemContact, title: str) -> dict[str, Any]:
+@dataclass(frozen=True)
+class ContactSettings:
+    """The deck's contact law and integration, shared by every template (``_preamble.j2``)."""
+
+    version: str
+    title: str
+    scene: Scene
+    scene_hash: str
+    contact: DemContact
+    contact_label: str
+    pair_model: str  # the pair_style model words
+    wall_model: str  # the wall/gran model words
+    friction_gg: float  # Coulomb µ written for grain–grain (0: effect off)
+    friction_gw: float  # ... and grain–wall
+    rolling: bool
+    gravity: bool
+    integrator: str
+    skin: float  # m
+
+
+def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSettings:
+    """The :class:`ContactSettings` of ``scene``: only the effects it names."""
     mat = scene.material
     friction = scene.has(Effect.FRICTION)
     wall_friction = scene.has(Effect.WALL_FRICTION)
@@ -123,26 +203,51 @@ def _common(scene: Scene, contact: DemContact, title: str) -> dict[str, Any]:
             text += " rolling_friction cdt"
         return text
 
-    return {
-        "version": orchestrator.__version__,
-        "title": title,
-        "scene": scene,
-        "scene_hash": scene_hash(scene),
-        "contact": contact,
-        "contact_label": "hertz" if mat.contact_model == "hertz" else "hooke/stiffness, absolute_damping off",
-        "pair_model": model(friction),
-        "wall_model": model(wall_friction),
-        "friction_gg": mat.friction if friction else 0.0,
-        "friction_gw": mat.wall_friction if wall_friction else 0.0,
-        "rolling": rolling,
-        "gravity": scene.has(Effect.GRAVITY),
-        "integrator": "nve/sphere" if scene.has(Effect.ROTATION) else "nve",
-        "skin": SKIN * mat.diameter,
-    }
+    return ContactSettings(
+        version=orchestrator.__version__,
+        title=title,
+        scene=scene,
+        scene_hash=scene_hash(scene),
+        contact=contact,
+        contact_label="hertz" if mat.contact_model == "hertz" else "hooke/stiffness, absolute_damping off",
+        pair_model=model(friction),
+        wall_model=model(wall_friction),
+        friction_gg=mat.friction if friction else 0.0,
+        friction_gw=mat.wall_friction if wall_friction else 0.0,
+        rolling=rolling,
+        gravity=scene.has(Effect.GRAVITY),
+        integrator="nve/sphere" if scene.has(Effect.ROTATION) else "nve",
+        skin=SKIN * mat.diameter,
+    )
 
 
-def collision_context(scene: Scene) -> dict[str, Any]:
-    """Template context of a binary collision along z (grain–grain or grain on the plane z = 0)."""
+@dataclass(frozen=True)
+class CollisionAtom:
+    """A grain of the collision deck: its height and vertical velocity at the start."""
+
+    z: float  # m
+    vz: float  # m/s
+
+
+@dataclass(frozen=True)
+class CollisionSettings:
+    """Everything ``collision.in.j2`` lays out (SI units)."""
+
+    common: ContactSettings
+    geo: CollisionGeometry
+    boundary: str
+    processors: tuple[int, int, int]
+    domain: tuple[float, ...]
+    atoms: tuple[CollisionAtom, ...]
+    gap: float  # initial gap [m]
+    steps: int
+    thermo_every: int
+    trajectory_line: str
+    trajectory_title: str
+
+
+def collision_settings(scene: Scene) -> CollisionSettings:
+    """Settings of a binary collision along z (grain–grain or grain on the plane z = 0)."""
     geo = scene.geometry
     assert isinstance(geo, CollisionGeometry)
     contact = dem_contact(scene)
@@ -153,15 +258,15 @@ def collision_context(scene: Scene) -> dict[str, Any]:
     gap = COLLISION_GAP * pair.contact_time * v
     steps = math.ceil((gap / v + (1.0 + COLLISION_TAIL) * pair.contact_time) / contact.time_step)
     if geo.target == "wall":
-        atoms = [{"z": r + gap, "vz": -v}]
+        atoms = (CollisionAtom(r + gap, -v),)
         domain = (-d, d, -d, d, -d, 3 * d + gap)
         line, title = "${t} ${z1} ${vz1}", "# time z1 vz1"
     else:
-        atoms = [{"z": -(r + gap / 2), "vz": v / 2}, {"z": r + gap / 2, "vz": -v / 2}]
+        atoms = (CollisionAtom(-(r + gap / 2), v / 2), CollisionAtom(r + gap / 2, -v / 2))
         domain = (-d, d, -d, d, -2 * d - gap, 2 * d + gap)
         line, title = "${t} ${z1} ${z2} ${vz1} ${vz2}", "# time z1 z2 vz1 vz2"
-    ctx = _common(scene, contact, f"binary collision, grain on {geo.target}")
-    ctx.update(
+    return CollisionSettings(
+        common=contact_settings(scene, contact, f"binary collision, grain on {geo.target}"),
         geo=geo,
         boundary="f f f",
         processors=(1, 1, 1),
@@ -173,7 +278,6 @@ def collision_context(scene: Scene) -> dict[str, Any]:
         trajectory_line=line,
         trajectory_title=title,
     )
-    return ctx
 
 
 def dump_columns(scene: Scene) -> list[str]:
@@ -191,13 +295,13 @@ def dump_columns(scene: Scene) -> list[str]:
 FLOOR_FORCE_COLUMN = "f_force_walls[3]"
 
 
-def wall_force_columns(wall: dict[str, Any]) -> tuple[str, str]:
+def wall_force_columns(wall: SideWall) -> tuple[str, str]:
     """Dump columns of a side wall's normal and vertical (friction) force on each grain [N]."""
-    normal = 1 if wall["plane"] == "xplane" else 2
-    return f"f_force_{wall['id']}[{normal}]", f"f_force_{wall['id']}[3]"
+    normal = 1 if wall.plane == "xplane" else 2
+    return f"f_force_{wall.id}[{normal}]", f"f_force_{wall.id}[3]"
 
 
-def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
+def janssen_columns(side_walls: Sequence[SideWall]) -> list[str]:
     """Dump columns of the Janssen measurement: height, radius, the floor's vertical force and
     each side wall's :func:`wall_force_columns`."""
     return ["z", "radius", FLOOR_FORCE_COLUMN] + [c for wall in side_walls for c in wall_force_columns(wall)]
@@ -226,8 +330,65 @@ def expected_waves(n_grains: int, levels: geom.SiloLevels, area: float, d: float
     return max(1, math.ceil(n_grains / per_wave))
 
 
-def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
-    """Template context of the silo: fill, settle, open, discharge with optional recycling."""
+@dataclass(frozen=True)
+class Seeds:
+    """Prime seeds of the pour: particle template, distribution and the fill's insertion."""
+
+    template: int
+    distribution: int
+    fill: int
+
+
+@dataclass(frozen=True)
+class SiloSettings:
+    """Everything ``silo.in.j2`` lays out (SI units; boxes are xlo xhi ylo yhi zlo zhi [m])."""
+
+    common: ContactSettings
+    geo: SiloGeometry
+    boundary: str
+    processors: tuple[int, int, int]
+    domain: tuple[float, ...]
+    levels: geom.SiloLevels
+    n_grains: int
+    fill_box: tuple[float, ...]
+    recycle_box: tuple[float, ...]
+    side_walls: tuple[SideWall, ...]
+    seeds: Seeds
+    recycle_seeds: tuple[int, ...]
+    wave_steps: int
+    max_waves: int
+    settle_steps: int
+    chunk_steps: int
+    n_chunks: int
+    discharge_steps: int
+    thermo_every: int
+    flow_rate: bool
+    flow_every: int
+    recycling: bool
+    dump: bool
+    dump_columns: tuple[str, ...]
+    dump_every: int
+    dump_region: Optional[tuple[float, ...]]  # None: every grain
+    dump_file: str
+    janssen: bool
+    janssen_file: str
+    janssen_columns: tuple[str, ...]
+    janssen_steps: int
+    janssen_every: int
+
+
+def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
+    """The plane walls of the non-periodic sides."""
+    walls: list[SideWall] = []
+    if not geo.periodic_x:
+        walls += [SideWall("wall_x0", "xplane", 0.0, geo.width_y), SideWall("wall_x1", "xplane", geo.width_x, geo.width_y)]
+    if not geo.periodic_y:
+        walls += [SideWall("wall_y0", "yplane", 0.0, geo.width_x), SideWall("wall_y1", "yplane", geo.width_y, geo.width_x)]
+    return tuple(walls)
+
+
+def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
+    """Settings of the silo: fill, settle, open, discharge with optional recycling."""
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     contact = dem_contact(scene)
@@ -244,24 +405,19 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
     # lateral limits of insertion regions: grains entirely inside the walls (not needed if periodic)
     xlo, xhi = (0.0, geo.width_x) if geo.periodic_x else (r, geo.width_x - r)
     ylo, yhi = (0.0, geo.width_y) if geo.periodic_y else (r, geo.width_y - r)
-    columns = dump_columns(scene)
+    columns = tuple(dump_columns(scene))
+    dump_region: Optional[tuple[float, ...]]
     if scene.wants(Output.PARTICLES_VTK):
         dump_region = None  # ParaView gets every grain
     elif scene.wants(Output.VELOCITY_PROFILES):
         dump_region = (0.0, geo.width_x, 0.0, geo.width_y, -r, geo.height)
     else:  # packing only: grains that may intersect the slab above the orifice
         dump_region = (x0 - r, x1 + r, y0 - r, y1 + r, -r, PACKING_SLAB * d + r)
-    side_walls = []
-    if not geo.periodic_x:
-        side_walls += [{"id": "wall_x0", "plane": "xplane", "position": 0.0, "width": geo.width_y},
-                       {"id": "wall_x1", "plane": "xplane", "position": geo.width_x, "width": geo.width_y}]
-    if not geo.periodic_y:
-        side_walls += [{"id": "wall_y0", "plane": "yplane", "position": 0.0, "width": geo.width_x},
-                       {"id": "wall_y1", "plane": "yplane", "position": geo.width_y, "width": geo.width_x}]
+    side_walls = silo_side_walls(geo)
     janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
     seeds = primes_from(10_000 + scene.seed, 3 + n_chunks)
-    ctx = _common(scene, contact, "box silo discharge")
-    ctx.update(
+    return SiloSettings(
+        common=contact_settings(scene, contact, "box silo discharge"),
         geo=geo,
         boundary=f"{'p' if geo.periodic_x else 'f'} {'p' if geo.periodic_y else 'f'} f",
         processors=geom.processor_grid(np_, geo.width_x, geo.width_y),
@@ -273,8 +429,8 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         fill_box=(0.0, geo.width_x, 0.0, geo.width_y, 0.0, levels.fill_top),
         recycle_box=(xlo, xhi, ylo, yhi, levels.recycle_bottom, levels.recycle_top),
         side_walls=side_walls,
-        seeds={"template": seeds[0], "distribution": seeds[1], "fill": seeds[2]},
-        recycle_seeds=seeds[3:],
+        seeds=Seeds(*seeds[:3]),
+        recycle_seeds=tuple(seeds[3:]),
         wave_steps=wave_steps(scene, levels, dt),
         max_waves=MAX_WAVES,
         settle_steps=max(1, round(scene.numerics.settle_time / dt)),
@@ -292,50 +448,53 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         dump_file=DUMP_FILE,
         janssen=scene.wants(Output.JANSSEN_STRESS),
         janssen_file=JANSSEN_FILE,
-        janssen_columns=janssen_columns(side_walls),
+        janssen_columns=tuple(janssen_columns(side_walls)),
         janssen_steps=janssen_steps,
         janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
     )
-    return ctx
 
 
-def render(template: str, context: dict[str, Any]) -> str:
-    """Render ``templates/liggghts/<template>`` with ``context``."""
-    return _environment().get_template(template).render(**context)
+def template_context(settings: Union[SiloSettings, CollisionSettings]) -> dict[str, Any]:
+    """The Jinja context of ``settings``: its fields and those of its contact settings, by name."""
+    def shallow(obj: Any) -> dict[str, Any]:
+        return {f.name: getattr(obj, f.name) for f in fields(obj)}
+
+    context = shallow(settings.common)
+    context.update((name, value) for name, value in shallow(settings).items() if name != "common")
+    return context
+
+
+def render(template: str, settings: Union[SiloSettings, CollisionSettings]) -> str:
+    """Render ``templates/liggghts/<template>`` with ``settings``."""
+    return _environment().get_template(template).render(**template_context(settings))
 
 
 def build_deck(scene: Scene, np_: int = 1) -> Deck:
     """The deck of a silo or collision scene, its extra files and the numbers analysis needs."""
     if isinstance(scene.geometry, CollisionGeometry):
-        ctx = collision_context(scene)
-        text = render("collision.in.j2", ctx)
-        meta = {"kind": "collision", "steps": ctx["steps"], "time_step": ctx["contact"].time_step,
-                "simulated_time": ctx["steps"] * ctx["contact"].time_step}
-        return Deck(text, {}, meta)
-    ctx = silo_context(scene, np_)
-    text = render("silo.in.j2", ctx)
+        collision = collision_settings(scene)
+        plan = CollisionPlan(collision.common.contact.time_step, collision.steps)
+        return Deck(render("collision.in.j2", collision), plan)
+    silo = silo_settings(scene, np_)
     files = {}
-    if ctx["recycling"]:
-        files["seeds.txt"] = "\n".join(str(p) for p in ctx["recycle_seeds"]) + "\n"
-    dt = ctx["contact"].time_step
-    geo = scene.geometry
-    waves = expected_waves(ctx["n_grains"], ctx["levels"], geo.width_x * geo.width_y, scene.material.diameter)
-    before_opening = waves * ctx["wave_steps"] + ctx["settle_steps"]  # an estimate: waves vary
-    if ctx["janssen"]:
-        before_opening += ctx["janssen_steps"]
-    meta = {
-        "kind": "silo",
-        "time_step": dt,
-        "n_grains": ctx["n_grains"],
-        "steps": before_opening + ctx["discharge_steps"],
-        "simulated_time": (before_opening + ctx["discharge_steps"]) * dt,
-        "discharge_time": ctx["discharge_steps"] * dt,
-        "chunk_steps": ctx["chunk_steps"],
-        "dump_columns": ctx["dump_columns"],
-        "dump_every": ctx["dump_every"],
-        "janssen": ctx["janssen"],
-        "side_walls": ctx["side_walls"],  # id, plane, position and horizontal width [m] of each
-        "levels": ctx["levels"].__dict__,
-        "processors": ctx["processors"],
-    }
-    return Deck(text, files, meta)
+    if silo.recycling:
+        files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
+    geo = silo.geo
+    waves = expected_waves(silo.n_grains, silo.levels, geo.width_x * geo.width_y, scene.material.diameter)
+    before_opening = waves * silo.wave_steps + silo.settle_steps  # an estimate: waves vary
+    if silo.janssen:
+        before_opening += silo.janssen_steps
+    plan = SiloPlan(
+        time_step=silo.common.contact.time_step,
+        n_grains=silo.n_grains,
+        steps=before_opening + silo.discharge_steps,
+        discharge_steps=silo.discharge_steps,
+        chunk_steps=silo.chunk_steps,
+        dump_columns=silo.dump_columns,
+        dump_every=silo.dump_every,
+        janssen=silo.janssen,
+        side_walls=silo.side_walls,
+        levels=silo.levels,
+        processors=silo.processors,
+    )
+    return Deck(render("silo.in.j2", silo), plan, files)

@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 
 from orchestrator.engines.base import RunOptions
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, build_deck
+from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, SiloPlan, build_deck
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
@@ -103,7 +103,7 @@ class LiggghtsEngine:
             live = background.submit(_analyse_while_running, scene, run, deck, writer_done, cancelled)
             try:
                 outcome = run_liggghts(
-                    run.work / "in.liggghts", run.work, np_, deck.meta["simulated_time"], options.progress,
+                    run.work / "in.liggghts", run.work, np_, deck.plan.simulated_time, options.progress,
                     limit, screen_path=run.logs / "liggghts.screen",
                 )
             except BaseException:
@@ -118,7 +118,7 @@ class LiggghtsEngine:
             "engine": self.name,
             "np": np_,
             "liggghts_wall_seconds": outcome.wall_seconds,
-            "steps_planned": deck.meta["steps"],
+            "steps_planned": deck.plan.steps,
             "dangerous_builds": outcome.dangerous_builds,
             "liggghts_warnings": outcome.warnings,
             "contact": derived_summary(scene),
@@ -135,6 +135,6 @@ def _analyse_while_running(scene: Scene, run: RunDirectory, deck: Deck, writer_d
                            cancelled: threading.Event) -> Any:
     """Import the analysis stack, then follow the dump LIGGGHTS is writing (silos that dump)."""
     results = importlib.import_module(RESULTS_MODULE)
-    if deck.meta["kind"] == "silo" and deck.meta["dump_columns"]:
-        return results.reduce_dump(scene, run, deck, writer_done, cancelled)
+    if isinstance(deck.plan, SiloPlan) and deck.plan.dump_columns:
+        return results.reduce_dump(scene, run, deck.plan, writer_done, cancelled)
     return None

@@ -26,7 +26,7 @@ from orchestrator.analysis.janssen import load_balance, solid_volume, wall_stres
 from orchestrator.analysis.silo import discharge_metrics, silo_probe
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
 from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_FORCE_COLUMN, JANSSEN_FILE, Deck,
-                                              wall_force_columns)
+                                              SiloPlan, wall_force_columns)
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
@@ -65,38 +65,40 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     d = scene.material.diameter
-    n_target = deck.meta["n_grains"]
+    plan = deck.plan
+    assert isinstance(plan, SiloPlan)
+    n_target = plan.n_grains
     poured = int(_marker(_FILLED, outcome.screen, "grainflow: filled"))
     if poured < n_target:
         raise SolverError(f"only {poured} of {n_target} grains could be poured into the box "
-                          f"(in {deck.meta['levels']['fill_top']:g} m of height)", outcome.screen[-4000:])
+                          f"(in {plan.levels.fill_top:g} m of height)", outcome.screen[-4000:])
     t_open = float(_marker(_OPENED, outcome.screen, "grainflow: opened"))
-    dt = deck.meta["time_step"]
+    dt = plan.time_step
     metrics: dict[str, Any] = {
         "grains_poured": poured,
         "open_time_s": t_open,
         "time_step": dt,
         "particle_steps_per_second": poured * outcome_steps(outcome) / outcome.wall_seconds,
     }
-    if deck.meta["janssen"]:
-        metrics.update(analyse_janssen(scene, run, deck))
+    if plan.janssen:
+        metrics.update(analyse_janssen(scene, run, plan))
     flow = read_flow(run, t_open) if scene.wants(Output.FLOW_RATE) else None
-    if deck.meta["dump_columns"]:
-        series = series if series is not None else reduce_dump(scene, run, deck)
+    if plan.dump_columns:
+        series = series if series is not None else reduce_dump(scene, run, plan)
     else:
         series = None
     metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
     return metrics
 
 
-def analyse_janssen(scene: Scene, run: RunDirectory, deck: Deck) -> dict[str, Any]:
+def analyse_janssen(scene: Scene, run: RunDirectory, plan: SiloPlan) -> dict[str, Any]:
     """Load balance and σw(z) of the settled column (``work/janssen.dump``), Janssen's fit of σw(z)
     for (σ_sat, λ), and the K and mobilised µw it implies (thesis 3.1-3.4)."""
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     d, rho_s, g = scene.material.diameter, scene.material.density, scene.gravity
-    walls = [wall_force_columns(wall) for wall in deck.meta["side_walls"]]  # (normal, vertical) columns
-    perimeter = sum(wall["width"] for wall in deck.meta["side_walls"])
+    walls = [wall_force_columns(wall) for wall in plan.side_walls]  # (normal, vertical) columns
+    perimeter = sum(wall.width for wall in plan.side_walls)
     area = geo.width_x * geo.width_y
     snapshots = list(iter_dump(run.work / JANSSEN_FILE))
     if not snapshots:
@@ -164,24 +166,23 @@ def read_flow(run: RunDirectory, t_open: float) -> pd.DataFrame:
     return flow
 
 
-def liggghts_probe(scene: Scene, deck: Deck) -> SiloProbe:
+def liggghts_probe(scene: Scene, plan: SiloPlan) -> SiloProbe:
     """The :func:`~orchestrator.analysis.silo.silo_probe` of ``scene``'s deck."""
-    planned = deck.meta["discharge_time"] / (deck.meta["dump_every"] * deck.meta["time_step"])
-    return silo_probe(scene, deck.meta["levels"]["expected_fill"], planned, "radius" in deck.meta["dump_columns"])
+    return silo_probe(scene, plan.levels.expected_fill, plan.planned_snapshots, "radius" in plan.dump_columns)
 
 
-def reduce_dump(scene: Scene, run: RunDirectory, deck: Deck, writer_done: Optional[threading.Event] = None,
+def reduce_dump(scene: Scene, run: RunDirectory, plan: SiloPlan, writer_done: Optional[threading.Event] = None,
                 cancelled: Optional[threading.Event] = None) -> SiloSnapshotSeries:
     """Reduce every snapshot of ``work/dump.grains`` (and write its VTK file if asked for).
 
     With ``writer_done`` the dump is followed while LIGGGHTS writes it, so this runs alongside
     the simulation; ``cancelled`` stops it early (the run failed: nothing will use the result).
     """
-    series = SiloSnapshotSeries(liggghts_probe(scene, deck))
+    series = SiloSnapshotSeries(liggghts_probe(scene, plan))
     vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
-    dt = deck.meta["time_step"]
+    dt = plan.time_step
     for snap in iter_dump(run.work / DUMP_FILE, writer_done=writer_done):
         if cancelled is not None and cancelled.is_set():
             break

@@ -28,7 +28,8 @@ from pathlib import Path
 import pandas as pd
 
 from orchestrator.engines.liggghts.engine import LiggghtsEngine
-from orchestrator.engines.liggghts.runner import child_environment, liggghts_command, run_liggghts
+from orchestrator.engines.launch import child_environment
+from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.execute import execute
 from orchestrator.io.dump import iter_dump
 from orchestrator.paths import PROJECT_ROOT, SCENES

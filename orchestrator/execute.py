@@ -2,19 +2,25 @@
 
 This is the single path every caller takes (CLI, studies, tests), so every run directory has the
 same layout and every failure the same shape: status ``failed`` with the error in the manifest,
-and whatever the engine completed left on disk.
+and whatever the engine completed left on disk. That includes being stopped: Ctrl-C, and SIGTERM
+or SIGHUP (a ``kill``, a closed terminal, a batch scheduler), which raise :class:`RunTerminated`
+while the engine runs. A ``kill -9`` cannot be caught; the solver processes still die with
+grainflow (:mod:`orchestrator.engines.launch`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import platform
 import resource
+import signal
+import threading
 import time
 import traceback
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Iterator, Optional
 
 from orchestrator.engines import Engine, RunOptions, get_engine
 from orchestrator.environment import manifest_versions
@@ -23,6 +29,37 @@ from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, STATUS_RUNNING, Run
 from orchestrator.scene import Scene
 
 DEFAULT_RESULTS_ROOT = Path("results")
+#: Signals that stop a run and are recorded, like Ctrl-C, as a failure with the reason.
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
+class RunTerminated(GrainflowError):
+    """grainflow received one of :data:`STOP_SIGNALS` while a solver ran; exit code 128 + signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"terminated by {signal.Signals(signum).name}: grainflow was asked to stop "
+                         "(a kill, a closed terminal or a batch scheduler)")
+        self.signum = signum
+        self.exit_code = 128 + signum
+
+
+@contextlib.contextmanager
+def stop_signals_raise() -> Iterator[None]:
+    """While inside, :data:`STOP_SIGNALS` raise :class:`RunTerminated` (in the main thread; Python
+    delivers signals to no other, so elsewhere this does nothing)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        raise RunTerminated(signum)
+
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old if old is not None else signal.SIG_DFL)
 
 
 @dataclass(frozen=True)
@@ -94,8 +131,9 @@ def execute(
         run.write_manifest(manifest)
 
     try:
-        metrics = engine.run(scene, run, options)
-    except GrainflowError as exc:
+        with stop_signals_raise():
+            metrics = engine.run(scene, run, options)
+    except GrainflowError as exc:  # RunTerminated included
         finish(STATUS_FAILED, str(exc))
         raise
     except KeyboardInterrupt:

@@ -113,3 +113,138 @@ def test_interrupt_during_discharge_stops_the_dump_reader_and_keeps_the_complete
     # every VTK file is of a complete snapshot of the dump (none half-written: they are atomic)
     assert {int(p.stem.split("_")[1]) for p in vtk} <= set(written)
     assert not list(run.work.glob("vtk/.*"))
+
+
+def _grainflow_run(tmp_path, name: str = "silo_small"):
+    """``grainflow run`` of a workflows scene as a separate process (its own Python, as a user runs it)."""
+    import os
+    import subprocess
+    import sys
+
+    from orchestrator.paths import PROJECT_ROOT, SCENES
+
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
+    command = [sys.executable, "-m", "orchestrator.cli.main", "run", str(SCENES / f"{name}.toml"), "--out", str(tmp_path)]
+    stderr = open(tmp_path / "grainflow.stderr", "w")
+    return subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stderr, env=env, cwd=tmp_path)
+
+
+def _state(pid: int):
+    """The /proc state letter of ``pid`` and its parent, or None if it is gone."""
+    from pathlib import Path
+
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    return fields[0], int(fields[1])
+
+
+def _alive(pid: int) -> bool:
+    state = _state(pid)
+    return state is not None and state[0] not in ("Z", "X")  # a zombie has ended; only its reaping is left
+
+
+def _liggghts_child(parent: int, timeout: float = 60.0) -> int:
+    """The pid of the LIGGGHTS process ``parent`` started (setpriv and stdbuf exec into it)."""
+    import time
+    from pathlib import Path
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for proc in Path("/proc").iterdir():
+            if not proc.name.isdigit():
+                continue
+            state = _state(int(proc.name))
+            try:
+                comm = (proc / "comm").read_text().strip()
+            except OSError:
+                continue
+            if state is not None and state[1] == parent and comm == "liggghts":
+                return int(proc.name)
+        time.sleep(0.1)
+    raise AssertionError(f"no liggghts child of {parent} within {timeout:g} s")
+
+
+def _wait_for_screen(path, text: str, timeout: float = 60.0) -> None:
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"{path} has no '{text}' after {timeout:g} s")
+
+
+def _gone_within(pid: int, seconds: float) -> bool:
+    import time
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if not _alive(pid):
+            return True
+        time.sleep(0.05)
+    return not _alive(pid)
+
+
+@requires_liggghts
+def test_kill_9_of_grainflow_takes_a_silent_liggghts_with_it(tmp_path):
+    """LIGGGHTS runs in its own session (so Ctrl-C reaches grainflow only). After a ``kill -9``
+    of grainflow it died only at its next screen write (SIGPIPE), which a long quiet stretch of
+    a deck (a settle, sparse thermo output) puts off for as long as it lasts: here the collision
+    deck runs 10^9 steps with no output at all. The parent-death signal ends it at once."""
+    import os
+    import re
+    import subprocess
+    import sys
+
+    from orchestrator.engines.liggghts.deck import build_deck
+    from orchestrator.paths import PROJECT_ROOT
+
+    text = build_deck(scene("collision_liggghts")).text
+    text = re.sub(r"^fix\s+trajectory .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo\s+\d+", "thermo 0", re.sub(r"^run\s+\d+", "run 1000000000", text, flags=re.M), flags=re.M)
+    (tmp_path / "in.quiet").write_text(text)
+    runner = ("import sys; from pathlib import Path; from orchestrator.engines.liggghts.runner import run_liggghts; "
+              "run_liggghts(Path(sys.argv[1]), Path(sys.argv[2]), screen_path=Path(sys.argv[2]) / 'screen.txt')")
+    grainflow = subprocess.Popen([sys.executable, "-c", runner, str(tmp_path / "in.quiet"), str(tmp_path)],
+                                 env={**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}, stdout=subprocess.DEVNULL)
+    try:
+        liggghts = _liggghts_child(grainflow.pid)
+        _wait_for_screen(tmp_path / "screen.txt", "Step")  # past the setup: computing, silent
+        os.kill(grainflow.pid, signal.SIGKILL)
+        grainflow.wait(timeout=10)
+        # the kernel sends SIGKILL at the parent's death: well under a second; 2 s for a loaded machine
+        assert _gone_within(liggghts, 2.0), f"liggghts {liggghts} outlived grainflow"
+    finally:
+        if grainflow.poll() is None:
+            grainflow.kill()
+        if _alive(liggghts):
+            os.kill(liggghts, signal.SIGKILL)
+
+
+@requires_liggghts
+@pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_or_sighup_records_the_run_as_failed_and_stops_liggghts(tmp_path, stop):
+    """A kill (SIGTERM) or a closed terminal (SIGHUP) mid-run: grainflow stops LIGGGHTS, records
+    status 'failed' with the signal as the reason, keeps the screen, and exits with 128 + signal."""
+    import os
+
+    grainflow = _grainflow_run(tmp_path)
+    try:
+        liggghts = _liggghts_child(grainflow.pid)
+        run = RunDirectory(tmp_path, scene("silo_small"))
+        _wait_for_screen(run.path / "logs" / "liggghts.screen", "Step")
+        os.kill(grainflow.pid, stop)
+        assert grainflow.wait(timeout=30) == 128 + stop
+        assert _gone_within(liggghts, 2.0)
+    finally:
+        if grainflow.poll() is None:
+            grainflow.kill()
+    manifest = _manifest(run.path)
+    assert manifest["status"] == "failed"
+    assert f"terminated by {signal.Signals(stop).name}" in manifest["error"] and manifest["end_time"]
+    assert "Step" in (run.path / "logs" / "liggghts.screen").read_text()  # the part that ran is kept
+    assert f"terminated by {signal.Signals(stop).name}" in (tmp_path / "grainflow.stderr").read_text()
+    assert not (run.path / "metrics.json").exists()

@@ -11,12 +11,10 @@ DOLFINx is imported only when a solve starts, so :meth:`FenicsxEngine.check` wor
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import subprocess
 import sys
 from typing import Any, ClassVar
 
+from orchestrator.engines import launch
 from orchestrator.engines.base import RunOptions
 from orchestrator.errors import InputError, MissingDependencyError, SolverError
 from orchestrator.io.rundir import RunDirectory
@@ -68,27 +66,17 @@ class FenicsxEngine:
 
 def _run_under_mpi(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
     """``mpirun -np N python -m orchestrator.engines.fenicsx.worker``; its metrics come back in JSON."""
-    mpirun = shutil.which("mpirun")
-    if mpirun is None:
-        raise MissingDependencyError("mpirun not found (apt-get install openmpi-bin)")
     scene_file = run.work / "scene_mpi.toml"
     scene_file.write_text(scene_to_toml(scene), encoding="utf-8")
     (run.work / MPI_METRICS).unlink(missing_ok=True)
-    command = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(options.np),
-               sys.executable, "-m", "orchestrator.engines.fenicsx.worker",
-               str(scene_file), str(run.path.parent)]
+    command = launch.mpi_command(options.np, [sys.executable, "-m", "orchestrator.engines.fenicsx.worker",
+                                              str(scene_file), str(run.path.parent)])
     log = run.logs / "mpirun.log"
-    # this process may itself be an MPI singleton (mpi4py imported): its OpenMPI/PMIx variables
-    # would make the child mpirun think it is nested and exit silently
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
-    with open(log, "w", encoding="utf-8") as handle:
-        done = subprocess.run(command, stdout=handle, stderr=subprocess.STDOUT, env=env,
-                              timeout=options.wall_time_limit or scene.numerics.wall_time_limit)
-    tail = "\n".join(log.read_text(encoding="utf-8", errors="replace").splitlines()[-40:])
+    returncode = launch.run_logged(command, log, timeout=options.wall_time_limit or scene.numerics.wall_time_limit)
     result = run.work / MPI_METRICS
-    if done.returncode != 0 or not result.exists():
-        raise SolverError(f"mpirun -np {options.np} fenicsx worker failed (exit {done.returncode})",
-                          log_tail=tail)
+    if returncode != 0 or not result.exists():
+        raise SolverError(f"mpirun -np {options.np} fenicsx worker failed (exit {returncode})",
+                          log_tail=launch.log_tail(log))
     payload = json.loads(result.read_text())
     if payload.get("error"):
         raise SolverError(payload["error"], log_tail=payload.get("log_tail", ""))

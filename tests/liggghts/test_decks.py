@@ -5,6 +5,7 @@ Regenerate the golden decks after an intended change with GRAINFLOW_REGEN_GOLDEN
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from pathlib import Path
@@ -190,3 +191,89 @@ def test_deck_plan_is_typed_and_matches_the_deck_text():
     assert plan.discharge_time >= scene("silo_janssen").numerics.duration
     collision = build_deck(scene("collision_liggghts")).plan
     assert isinstance(collision, CollisionPlan) and collision.simulated_time == collision.steps * collision.time_step
+
+
+def test_primes_from_matches_trial_division_and_fits_liggghts_integers():
+    from orchestrator.engines.liggghts.deck import INT32_MAX, SEED_CEILING, RECYCLE_SEEDS, primes_from, seed_start
+
+    def is_prime(n: int) -> bool:
+        return n > 1 and all(n % p for p in range(2, math.isqrt(n) + 1))
+
+    assert primes_from(10_000, 200) == [n for n in range(10_007, 12_000) if is_prime(n)][:200]
+    assert primes_from(15_485_860, 3) == [15_485_863, 15_485_867, 15_485_917]  # the millionth prime, then on
+    top = primes_from(seed_start(2**31 - 1), 3 + RECYCLE_SEEDS)
+    assert len(top) == 3 + RECYCLE_SEEDS and all(is_prime(p) for p in top[:5]) and top[-1] <= INT32_MAX
+    assert seed_start(12345) == 22345 and seed_start(2**31 - 1) < SEED_CEILING
+
+
+def test_deck_at_the_longest_duration_is_built_at_once_with_a_cycle_of_seeds():
+    """numerics.duration = 1e4 s (the schema's maximum) used to write one prime seed per recycling
+    chunk (millions, found by trial division: minutes in Python before LIGGGHTS started). Now
+    seeds.txt holds at most RECYCLE_SEEDS and the deck cycles through it; the loops still cover
+    the whole duration, and overshoot it by less than one chunk per cycle."""
+    import threading
+
+    from orchestrator.engines.liggghts.deck import RECYCLE_SEEDS
+
+    built = []
+    worker = threading.Thread(target=lambda: built.append(build_deck(scene("silo_small", "numerics.duration=1e4"))))
+    worker.start()
+    worker.join(timeout=60)  # a generous bound (it takes ~30 ms): this asserts it completes, not its speed
+    assert built, "building the deck of a 1e4 s discharge did not complete in 60 s"
+    deck = built[0]
+    seeds = deck.files["seeds.txt"].split()
+    cycles = int(re.search(r"^variable\s+cycle loop (\d+)$", deck.text, flags=re.M).group(1))
+    chunks = int(re.search(r"^variable\s+chunk loop (\d+)$", deck.text, flags=re.M).group(1))
+    chunk_steps = deck.plan.chunk_steps
+    assert len(seeds) == chunks <= RECYCLE_SEEDS and len(set(seeds)) == len(seeds)
+    discharge = cycles * chunks * chunk_steps * deck.plan.time_step
+    assert 1e4 <= discharge < 1e4 + (cycles + 1) * chunk_steps * deck.plan.time_step
+    assert discharge == pytest.approx(deck.plan.discharge_time)
+
+
+@pytest.mark.parametrize("material, geometry, numerics, field, bound", [
+    ({"stiffness": 1e300}, {}, {}, "material.stiffness = 1e+300 N/m", r"allowed material\.stiffness ≤ (?P<v>\S+) N/m"),
+    ({}, {"height": 1e300}, {}, "geometry.height = 1e+300 m", r"allowed geometry\.height ≤ (?P<v>\S+) m"),
+    ({}, {"width_x": 1e3}, {}, "geometry.width_x = 1000 m", r"allowed geometry\.width_x ≤ (?P<v>\S+) m"),
+    ({}, {}, {"settle_time": 1e4}, "numerics.settle_time = 10000 s", r"allowed numerics\.settle_time ≤ (?P<v>\S+) s"),
+    ({}, {}, {"time_step": 1e-15}, "numerics.time_step = 1e-15 s", r"allowed numerics\.time_step ≥ (?P<v>\S+) s"),
+])
+def test_values_liggghts_cannot_represent_are_refused_with_field_value_and_range(tmp_path, material, geometry,
+                                                                                 numerics, field, bound):
+    """Step counts beyond LIGGGHTS's 32-bit integers, or a box beyond its neighbour bins, are
+    refused before anything is written (stiffness = 1e300 gave 'timestep 1.8e-155' and a 100-digit
+    insert_every; height = 1e300 crashed LIGGGHTS)."""
+    from orchestrator.execute import execute
+    from orchestrator.paths import SCENES
+    from orchestrator.scene import scene_from_dict
+    from orchestrator.scene.loading import read_toml
+
+    raw = read_toml(SCENES / "silo_small.toml")
+    if "stiffness" in material:
+        del raw["material"]["contact_time"]
+    raw["material"].update(material)
+    raw["geometry"].update(geometry)
+    raw["numerics"].update(numerics)
+    with pytest.raises(InputError) as info:
+        execute(scene_from_dict(raw), tmp_path)
+    message = str(info.value)
+    assert message.startswith(field) and re.search(bound, message), message
+    assert not any(tmp_path.iterdir())
+    # the bound it gives is one LIGGGHTS can run: the value at the bound passes the check
+    allowed = float(re.search(bound, message).group("v"))
+    key = field.split(" = ")[0].split(".")
+    raw[key[0]][key[1]] = allowed * (0.999 if "≤" in message else 1.001)
+    LiggghtsEngine().check(scene_from_dict(raw))
+
+
+def test_a_collision_too_short_for_its_trajectory_is_refused():
+    from orchestrator.paths import SCENES
+    from orchestrator.scene import scene_from_dict
+    from orchestrator.scene.loading import read_toml
+
+    raw = read_toml(SCENES / "collision_liggghts.toml")
+    del raw["material"]["contact_time"]
+    raw["material"]["stiffness"] = 1e300
+    with pytest.raises(InputError, match=r"^material\.stiffness = 1e\+300 N/m: the contact lasts .* allowed "
+                                         r"material\.stiffness ≤ [\d.e+]+ N/m"):
+        LiggghtsEngine().check(scene_from_dict(raw))

@@ -61,13 +61,44 @@ def test_small_silo_velocity_profiles_peak_above_the_orifice(silo_small_run):
     assert all(b is None or b > 0 for b in m["kinematic_b_m"])
 
 
+def _png_size(path) -> tuple[int, int]:
+    """(width, height) [px] from a PNG's IHDR chunk; fails on anything that is not a PNG."""
+    import struct
+
+    head = path.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR", f"{path} is not a PNG"
+    return struct.unpack(">II", head[16:24])
+
+
 @requires_liggghts
 def test_small_silo_archives_deck_meshes_logs_tables_figures(silo_small_run):
-    run_dir = silo_small_run[0].run_dir
-    for name in ("work/in.liggghts", "work/floor.stl", "work/count.stl", "logs/liggghts.screen",
-                 "logs/log.liggghts", "tables/flow.csv", "tables/velocity_profiles.csv",
-                 "figures/discharge.png", "figures/velocity_profiles.png", "figures/kinematic_b.png"):
-        assert (run_dir / name).stat().st_size > 0, name
+    """What the run directory holds is what the run did: the scene's deck, the meshes of its
+    floor, the whole screen, tables consistent with the metrics, and real figures."""
+    import pandas as pd
+
+    from orchestrator.engines.liggghts.deck import build_deck
+
+    result, _ = silo_small_run
+    run_dir, m = result.run_dir, result.metrics
+    assert (run_dir / "work/in.liggghts").read_text() == build_deck(scene("silo_small")).text
+    # 16 floor triangles around the orifice (a conforming 4 × 4 grid less the hole), 2 for the counting plane
+    assert (run_dir / "work/floor.stl").read_text().count("facet normal") == 16
+    assert (run_dir / "work/count.stl").read_text().count("facet normal") == 2
+    screen = (run_dir / "logs/liggghts.screen").read_text()
+    for marker in ("grainflow: filled 1500 grains", "grainflow: opened at t =", "grainflow: discharge done"):
+        assert marker in screen, marker
+    assert "Loop time of" in (run_dir / "logs/log.liggghts").read_text()
+    flow = pd.read_csv(run_dir / "tables/flow.csv")
+    assert {"t", "count", "mass", "atoms", "inside"} <= set(flow.columns)
+    assert (flow["count"].diff().dropna() >= 0).all() and flow["count"].iloc[-1] == m["grains_discharged"]
+    assert flow["t"].iloc[0] >= 0 and flow["t"].iloc[-1] == pytest.approx(0.2, rel=0.02)  # the duration
+    profiles = pd.read_csv(run_dir / "tables/velocity_profiles.csv")
+    assert list(profiles.columns) == ["z", "x", "vz"]
+    assert sorted(profiles["z"].unique()) == pytest.approx(m["profile_heights_m"])
+    assert profiles["vz"].min() == pytest.approx(min(m["profile_peak_vz_m_per_s"]))
+    for name in ("discharge", "velocity_profiles", "kinematic_b", "orifice_packing", "n_grains"):
+        width, height = _png_size(run_dir / f"figures/{name}.png")
+        assert width >= 300 and height >= 200, name
 
 
 @requires_liggghts
@@ -199,4 +230,26 @@ def test_settled_column_load_balance_and_wall_stress(tmp_path):
     assert profile["sigma_w"][1:third + 1].mean() > 2 * profile["sigma_w"][-third:].mean()
     # λ is finite, but loosely fixed by a column shorter than λ (see docs/liggghts.md)
     assert m["janssen_length_m"] > 0 and np.isfinite(m["janssen_length_stderr_m"])
-    assert (result.run_dir / "figures" / "janssen_wall_stress.png").stat().st_size > 0
+    assert min(_png_size(result.run_dir / "figures" / "janssen_wall_stress.png")) >= 200
+
+
+@requires_liggghts
+def test_recycling_cycles_through_its_seeds_for_the_whole_duration(tmp_path, monkeypatch):
+    """A discharge longer than seeds.txt (here 4 seeds for 24 chunks: 6 cycles) runs to its end
+    in LIGGGHTS, re-inserting what leaves throughout: the nested loops of the deck hold."""
+    import pandas as pd
+
+    from orchestrator.engines.liggghts import deck
+
+    monkeypatch.setattr(deck, "RECYCLE_SEEDS", 4)
+    silo = scene("silo_small", "geometry.n_grains=600", "numerics.duration=0.03", "outputs=['flow_rate']")
+    result = execute(silo, tmp_path)
+    text = (result.run_dir / "work" / "in.liggghts").read_text()
+    cycles = int(re.search(r"^variable\s+cycle loop (\d+)$", text, flags=re.M).group(1))
+    assert cycles > 1 and len((result.run_dir / "work" / "seeds.txt").read_text().split()) == 4
+    assert "grainflow: discharge done" in (result.run_dir / "logs" / "liggghts.screen").read_text()
+    flow = pd.read_csv(result.run_dir / "tables" / "flow.csv")
+    plan = deck.build_deck(silo).plan
+    assert flow["t"].iloc[-1] == pytest.approx(plan.discharge_time, rel=0.01) and plan.discharge_time >= 0.03
+    m = result.metrics
+    assert m["grains_discharged"] > 0 and m["n_grains_min"] >= 0.99 * 600  # re-inserted in every cycle

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
 import jinja2
+import numpy as np
 
 import orchestrator
 from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
@@ -42,6 +43,16 @@ RECYCLE_FRACTION = 2e-3
 #: ... and at most this long [s], so grains falling from the deletion level do not reach the catch plane.
 MAX_CHUNK_TIME = 2e-3
 MIN_CHUNK_STEPS = 50
+#: Recycled grains are inserted with the prime seeds of ``seeds.txt``, one per chunk; the file
+#: holds at most this many and the deck goes through it as many times as needed (see silo.in.j2).
+#: A seed's random positions meet a different packing each time: the grains it placed a cycle
+#: earlier have long fallen out of the insertion layer (a cycle is ≥ RECYCLE_SEEDS chunks).
+RECYCLE_SEEDS = 1000
+#: LIGGGHTS reads seeds, step counts and loop counts as 32-bit signed integers.
+INT32_MAX = 2**31 - 1
+#: The deck's prime seeds start below this, so that 3 + RECYCLE_SEEDS primes fit under INT32_MAX
+#: (prime gaps below 2^31 are under 300).
+SEED_CEILING = INT32_MAX - 10**6
 #: Samples of the cumulative count over the discharge, and default particle snapshots.
 FLOW_SAMPLES = 500
 DEFAULT_SNAPSHOTS = 100
@@ -88,14 +99,42 @@ def _environment() -> jinja2.Environment:
 
 
 def primes_from(start: int, count: int) -> list[int]:
-    """The ``count`` primes ≥ ``start`` (LIGGGHTS wants prime seeds > 10000)."""
-    primes: list[int] = []
-    candidate = max(start, 10007)
-    while len(primes) < count:
-        if all(candidate % p for p in range(2, math.isqrt(candidate) + 1)):
-            primes.append(candidate)
-        candidate += 1
-    return primes
+    """The ``count`` primes ≥ ``start`` (and ≥ 10007: LIGGGHTS wants prime seeds > 10000).
+
+    A sieve of Eratosthenes over a window after ``start``, grown until it holds ``count`` primes
+    (the prime-counting density near n is 1/ln n): O(window · log log n), where trial division
+    of each candidate cost O(√n) per number (minutes for millions of seeds). sympy's
+    ``primerange`` does the same but costs 0.5 s of import in every deck build.
+    """
+    start = max(start, 10_007)
+    window = max(64, int(1.5 * count * math.log(start + count)))
+    while True:
+        end = start + window
+        small = _small_primes(math.isqrt(end) + 1)
+        composite = np.zeros(window, dtype=bool)
+        for p in small:
+            first = max(p * p, -(-start // p) * p)  # the first multiple of p in [start, end)
+            composite[first - start::p] = True
+        primes = (np.flatnonzero(~composite) + start).tolist()
+        if len(primes) >= count:
+            return primes[:count]
+        window *= 2
+
+
+def _small_primes(limit: int) -> list[int]:
+    """Primes < ``limit`` (the sieving primes of :func:`primes_from`)."""
+    sieve = np.ones(max(limit, 2), dtype=bool)
+    sieve[:2] = False
+    for p in range(2, math.isqrt(limit - 1) + 1 if limit > 1 else 0):
+        if sieve[p]:
+            sieve[p * p::p] = False
+    return np.flatnonzero(sieve).tolist()
+
+
+def seed_start(seed: int) -> int:
+    """Where the deck's prime seeds start for the scene's ``seed``: 10000 + seed, wrapped so that
+    the largest of them still fits LIGGGHTS's 32-bit integers."""
+    return 10_000 + seed % (SEED_CEILING - 10_000)
 
 
 @dataclass(frozen=True)
@@ -354,12 +393,14 @@ class SiloSettings:
     recycle_box: tuple[float, ...]
     side_walls: tuple[SideWall, ...]
     seeds: Seeds
-    recycle_seeds: tuple[int, ...]
+    recycle_seeds: tuple[int, ...]  # one per chunk of a cycle
+    seed_cycles: int  # times the discharge goes through recycle_seeds
     wave_steps: int
     max_waves: int
     settle_steps: int
     chunk_steps: int
-    n_chunks: int
+    cycle_chunks: int  # chunks in one cycle
+    n_chunks: int  # chunks in all: seed_cycles × cycle_chunks
     discharge_steps: int
     thermo_every: int
     flow_rate: bool
@@ -398,7 +439,12 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     n_grains = geom.expected_grain_count(geo, d, FILL_PACKING)
     levels = geom.silo_levels(geo, d, n_grains, FILL_PACKING, FILL_REGION_FACTOR)
     chunk_steps = recycle_chunk_steps(scene, n_grains, dt)
-    n_chunks = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
+    recycling = scene.has(Effect.RECYCLING)
+    wanted = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
+    # cycles of at most RECYCLE_SEEDS chunks, of equal length: a cycle more than wanted at most
+    seed_cycles = math.ceil(wanted / RECYCLE_SEEDS) if recycling else 1
+    cycle_chunks = math.ceil(wanted / seed_cycles)
+    n_chunks = seed_cycles * cycle_chunks
     discharge_steps = n_chunks * chunk_steps
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
     x0, x1, y0, y1 = orifice_bounds(geo)
@@ -415,7 +461,7 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         dump_region = (x0 - r, x1 + r, y0 - r, y1 + r, -r, PACKING_SLAB * d + r)
     side_walls = silo_side_walls(geo)
     janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
-    seeds = primes_from(10_000 + scene.seed, 3 + n_chunks)
+    seeds = primes_from(seed_start(scene.seed), 3 + (cycle_chunks if recycling else 0))
     return SiloSettings(
         common=contact_settings(scene, contact, "box silo discharge"),
         geo=geo,
@@ -431,16 +477,18 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         side_walls=side_walls,
         seeds=Seeds(*seeds[:3]),
         recycle_seeds=tuple(seeds[3:]),
+        seed_cycles=seed_cycles,
         wave_steps=wave_steps(scene, levels, dt),
         max_waves=MAX_WAVES,
         settle_steps=max(1, round(scene.numerics.settle_time / dt)),
         chunk_steps=chunk_steps,
+        cycle_chunks=cycle_chunks,
         n_chunks=n_chunks,
         discharge_steps=discharge_steps,
         thermo_every=chunk_steps,
         flow_rate=scene.wants(Output.FLOW_RATE),
         flow_every=max(1, discharge_steps // FLOW_SAMPLES),
-        recycling=scene.has(Effect.RECYCLING),
+        recycling=recycling,
         dump=bool(columns),
         dump_columns=columns,
         dump_every=max(1, round(interval / dt)),

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 from orchestrator.engines.base import RunOptions
 from orchestrator.engines.liggghts import geometry as geom
+from orchestrator.engines.liggghts import limits
 from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, SiloPlan, build_deck
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
@@ -53,6 +54,7 @@ class LiggghtsEngine:
             )
         if isinstance(geo, SiloGeometry):
             self._check_silo(scene, geo)
+        limits.check_limits(scene)  # 32-bit step counts, neighbour bins
 
     @staticmethod
     def _check_silo(scene: Scene, geo: SiloGeometry) -> None:

@@ -269,14 +269,20 @@ class CollisionAtom:
 
 
 @dataclass(frozen=True)
-class CollisionSettings:
-    """Everything ``collision.in.j2`` lays out (SI units)."""
+class DeckSettings:
+    """What every deck lays out: its contact law and its simulation box."""
 
     common: ContactSettings
-    geo: CollisionGeometry
-    boundary: str
+    boundary: str  # LIGGGHTS's boundary styles along x, y, z
     processors: tuple[int, int, int]
-    domain: tuple[float, ...]
+    domain: tuple[float, ...]  # xlo xhi ylo yhi zlo zhi [m]
+
+
+@dataclass(frozen=True)
+class CollisionSettings(DeckSettings):
+    """Everything ``collision.in.j2`` lays out (SI units)."""
+
+    geo: CollisionGeometry
     atoms: tuple[CollisionAtom, ...]
     gap: float  # initial gap [m]
     steps: int
@@ -379,14 +385,10 @@ class Seeds:
 
 
 @dataclass(frozen=True)
-class SiloSettings:
+class SiloSettings(DeckSettings):
     """Everything ``silo.in.j2`` lays out (SI units; boxes are xlo xhi ylo yhi zlo zhi [m])."""
 
-    common: ContactSettings
     geo: SiloGeometry
-    boundary: str
-    processors: tuple[int, int, int]
-    domain: tuple[float, ...]
     levels: geom.SiloLevels
     n_grains: int
     fill_box: tuple[float, ...]
@@ -502,7 +504,7 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     )
 
 
-def template_context(settings: Union[SiloSettings, CollisionSettings]) -> dict[str, Any]:
+def template_context(settings: DeckSettings) -> dict[str, Any]:
     """The Jinja context of ``settings``: its fields and those of its contact settings, by name."""
     def shallow(obj: Any) -> dict[str, Any]:
         return {f.name: getattr(obj, f.name) for f in fields(obj)}
@@ -512,7 +514,7 @@ def template_context(settings: Union[SiloSettings, CollisionSettings]) -> dict[s
     return context
 
 
-def render(template: str, settings: Union[SiloSettings, CollisionSettings]) -> str:
+def render(template: str, settings: DeckSettings) -> str:
     """Render ``templates/liggghts/<template>`` with ``settings``."""
     return _environment().get_template(template).render(**template_context(settings))
 

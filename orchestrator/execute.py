@@ -46,7 +46,7 @@ class RunTerminated(GrainflowError):
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """While inside, :data:`STOP_SIGNALS` raise :class:`RunTerminated` (in the main thread; Python
-    delivers signals to no other, so elsewhere this does nothing)."""
+    delivers signals to no other, so elsewhere this does nothing), unless the caller ignores them."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -54,7 +54,9 @@ def stop_signals_raise() -> Iterator[None]:
     def handler(signum: int, frame: Any) -> None:
         raise RunTerminated(signum)
 
-    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    # a signal the caller ignores stays ignored: under nohup a closed terminal must not stop the run
+    caught = [sig for sig in STOP_SIGNALS if signal.getsignal(sig) is not signal.SIG_IGN]
+    previous = {sig: signal.signal(sig, handler) for sig in caught}
     try:
         yield
     finally:

@@ -38,3 +38,28 @@ def test_run_logged_stops_the_process_group_at_the_wall_clock_limit(tmp_path):
     with pytest.raises(SolverError, match="wall-clock limit of 1 s") as info:
         launch.run_logged([sys.executable, "-c", script], log, timeout=1.0)
     assert "started" in info.value.log_tail
+
+
+def test_stop_signals_raise_inside_a_run_and_an_ignored_hangup_stays_ignored():
+    """SIGTERM inside the block raises RunTerminated (exit 143); under nohup (SIGHUP ignored) a
+    hang-up does nothing; the handlers the caller had are back afterwards."""
+    import signal
+    import time
+
+    from orchestrator.execute import RunTerminated, stop_signals_raise
+
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(RunTerminated, match="terminated by SIGTERM") as info:
+        with stop_signals_raise():
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)  # interrupted by the handler at once
+    assert info.value.exit_code == 128 + signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is before
+    hangup = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        with stop_signals_raise():
+            os.kill(os.getpid(), signal.SIGHUP)
+            time.sleep(0.1)
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGHUP, hangup)

@@ -205,7 +205,7 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame) -> tuple[dict[str, Any],
 
 def particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries, t_open: float,
                      window: Optional[Window]) -> dict[str, Any]:
-    """φ above the orifice, v_z profiles, b(z) (thesis 3.20) and overlaps over the steady window.
+    """φ above the orifice, v_z profiles, b(z) (kinematic model, thesis 3.6-3.13) and overlaps over the steady window.
 
     Parameters
     ----------

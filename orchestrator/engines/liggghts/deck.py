@@ -1,7 +1,10 @@
 """LIGGGHTS decks from a validated scene: a context of derived numbers, rendered by Jinja2.
 
-Everything the deck contains comes from the scene through :func:`silo_context` or
-:func:`collision_context`; the templates (``templates/liggghts/*.j2``) only lay it out. Only the
+Everything the deck contains comes from the scene through :func:`silo_settings` or
+:func:`collision_settings` (frozen dataclasses; :func:`template_context` flattens them into the
+Jinja context at the edge); the templates (``templates/liggghts/*.j2``) only lay it out. What the
+engine and the analysis need afterwards is the deck's typed :class:`SiloPlan` or
+:class:`CollisionPlan`. Only the
 scene's effects and outputs appear: no gravity fix without ``gravity``, ``tangential no_history``
 without ``friction``, ``nve`` (no angular integration) without ``rotation``, a dump only for
 outputs that need particles, with only their columns.
@@ -10,19 +13,20 @@ outputs that need particles, with only their columns.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import jinja2
+import numpy as np
 
 import orchestrator
+from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
 from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
 from orchestrator.scene.derived import DemContact, dem_contact
-from orchestrator.theory.silo import beverloo_flow_rate, hydraulic_diameter
 
 #: Packing fraction assumed to turn a fill height into a grain count (random loose–close packing).
 FILL_PACKING = 0.6
@@ -39,8 +43,16 @@ RECYCLE_FRACTION = 2e-3
 #: ... and at most this long [s], so grains falling from the deletion level do not reach the catch plane.
 MAX_CHUNK_TIME = 2e-3
 MIN_CHUNK_STEPS = 50
-#: Beverloo constants of the literature (PHYSICS.md §2), only used to size the recycling step.
-BEVERLOO_C, BEVERLOO_K = 0.58, 1.4
+#: Recycled grains are inserted with the prime seeds of ``seeds.txt``, one per chunk; the file
+#: holds at most this many and the deck goes through it as many times as needed (see silo.in.j2).
+#: A seed's random positions meet a different packing each time: the grains it placed a cycle
+#: earlier have long fallen out of the insertion layer (a cycle is ≥ RECYCLE_SEEDS chunks).
+RECYCLE_SEEDS = 1000
+#: LIGGGHTS reads seeds, step counts and loop counts as 32-bit signed integers.
+INT32_MAX = 2**31 - 1
+#: The deck's prime seeds start below this, so that 3 + RECYCLE_SEEDS primes fit under INT32_MAX
+#: (prime gaps below 2^31 are under 300).
+SEED_CEILING = INT32_MAX - 10**6
 #: Samples of the cumulative count over the discharge, and default particle snapshots.
 FLOW_SAMPLES = 500
 DEFAULT_SNAPSHOTS = 100
@@ -50,8 +62,6 @@ DUMP_FILE = "dump.grains"
 JANSSEN_FILE = "janssen.dump"
 JANSSEN_TIME = 5e-3  # s, after settling, orifice closed
 JANSSEN_SNAPSHOTS = 10
-#: Slab above the orifice where the packing fraction is measured [grain diameters].
-PACKING_SLAB = 1.0
 #: Collision: the grains start this fraction of t_c × closing speed apart, and the run lasts
 #: until this many t_c after the expected end of contact.
 COLLISION_GAP = 0.25
@@ -89,14 +99,98 @@ def _environment() -> jinja2.Environment:
 
 
 def primes_from(start: int, count: int) -> list[int]:
-    """The ``count`` primes ≥ ``start`` (LIGGGHTS wants prime seeds > 10000)."""
-    primes: list[int] = []
-    candidate = max(start, 10007)
-    while len(primes) < count:
-        if all(candidate % p for p in range(2, math.isqrt(candidate) + 1)):
-            primes.append(candidate)
-        candidate += 1
-    return primes
+    """The ``count`` primes ≥ ``start`` (and ≥ 10007: LIGGGHTS wants prime seeds > 10000).
+
+    A sieve of Eratosthenes over a window after ``start``, grown until it holds ``count`` primes
+    (the prime-counting density near n is 1/ln n): O(window · log log n), where trial division
+    of each candidate cost O(√n) per number (minutes for millions of seeds). sympy's
+    ``primerange`` does the same but costs 0.5 s of import in every deck build.
+    """
+    start = max(start, 10_007)
+    window = max(64, int(1.5 * count * math.log(start + count)))
+    while True:
+        end = start + window
+        small = _small_primes(math.isqrt(end) + 1)
+        composite = np.zeros(window, dtype=bool)
+        for p in small:
+            first = max(p * p, -(-start // p) * p)  # the first multiple of p in [start, end)
+            composite[first - start::p] = True
+        primes = (np.flatnonzero(~composite) + start).tolist()
+        if len(primes) >= count:
+            return primes[:count]
+        window *= 2
+
+
+def _small_primes(limit: int) -> list[int]:
+    """Primes < ``limit`` (the sieving primes of :func:`primes_from`)."""
+    sieve = np.ones(max(limit, 2), dtype=bool)
+    sieve[:2] = False
+    for p in range(2, math.isqrt(limit - 1) + 1 if limit > 1 else 0):
+        if sieve[p]:
+            sieve[p * p::p] = False
+    return np.flatnonzero(sieve).tolist()
+
+
+def seed_start(seed: int) -> int:
+    """Where the deck's prime seeds start for the scene's ``seed``: 10000 + seed, wrapped so that
+    the largest of them still fits LIGGGHTS's 32-bit integers."""
+    return 10_000 + seed % (SEED_CEILING - 10_000)
+
+
+@dataclass(frozen=True)
+class SideWall:
+    """A plane side wall of the silo: its fix id, LIGGGHTS plane style, position and the
+    horizontal width of the box along it [m] (its share of the perimeter)."""
+
+    id: str
+    plane: str  # "xplane" or "yplane"
+    position: float
+    width: float
+
+
+@dataclass(frozen=True)
+class CollisionPlan:
+    """What the engine and the analysis need to know of a collision deck."""
+
+    time_step: float  # s
+    steps: int
+
+    @property
+    def simulated_time(self) -> float:
+        """Simulated time of the whole deck [s]."""
+        return self.steps * self.time_step
+
+
+@dataclass(frozen=True)
+class SiloPlan:
+    """What the engine and the analysis need to know of a silo deck (SI units)."""
+
+    time_step: float  # s
+    n_grains: int  # grains poured
+    steps: int  # planned in all (the pouring waves are an estimate)
+    discharge_steps: int
+    chunk_steps: int  # between two recycling operations
+    dump_columns: tuple[str, ...]  # of work/dump.grains; empty: no dump
+    dump_every: int  # steps between two snapshots
+    janssen: bool  # work/janssen.dump is written
+    side_walls: tuple[SideWall, ...]
+    levels: geom.SiloLevels
+    processors: tuple[int, int, int]
+
+    @property
+    def simulated_time(self) -> float:
+        """Simulated time of the whole deck [s] (an estimate: pouring waves vary)."""
+        return self.steps * self.time_step
+
+    @property
+    def discharge_time(self) -> float:
+        """Simulated time after the orifice opens [s]."""
+        return self.discharge_steps * self.time_step
+
+    @property
+    def planned_snapshots(self) -> float:
+        """Particle snapshots planned over the discharge."""
+        return self.discharge_steps / self.dump_every
 
 
 @dataclass(frozen=True)
@@ -104,8 +198,8 @@ class Deck:
     """A rendered deck and the files it reads, plus the numbers the engine needs afterwards."""
 
     text: str
-    files: dict[str, str] = field(default_factory=dict)  # extra file name → content
-    meta: dict[str, Any] = field(default_factory=dict)
+    plan: Union[SiloPlan, CollisionPlan]
+    files: Mapping[str, str] = field(default_factory=dict)  # extra file name → content
 
     def write(self, folder: Path, name: str = "in.liggghts") -> list[Path]:
         """Write the deck and its text files into ``folder``; returns the paths."""
@@ -114,7 +208,28 @@ class Deck:
         return paths
 
 
-def _common(scene: Scene, contact: DemContact, title: str) -> dict[str, Any]:
+@dataclass(frozen=True)
+class ContactSettings:
+    """The deck's contact law and integration, shared by every template (``_preamble.j2``)."""
+
+    version: str
+    title: str
+    scene: Scene
+    scene_hash: str
+    contact: DemContact
+    contact_label: str
+    pair_model: str  # the pair_style model words
+    wall_model: str  # the wall/gran model words
+    friction_gg: float  # Coulomb µ written for grain–grain (0: effect off)
+    friction_gw: float  # ... and grain–wall
+    rolling: bool
+    gravity: bool
+    integrator: str
+    skin: float  # m
+
+
+def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSettings:
+    """The :class:`ContactSettings` of ``scene``: only the effects it names."""
     mat = scene.material
     friction = scene.has(Effect.FRICTION)
     wall_friction = scene.has(Effect.WALL_FRICTION)
@@ -127,26 +242,57 @@ def _common(scene: Scene, contact: DemContact, title: str) -> dict[str, Any]:
             text += " rolling_friction cdt"
         return text
 
-    return {
-        "version": orchestrator.__version__,
-        "title": title,
-        "scene": scene,
-        "scene_hash": scene_hash(scene),
-        "contact": contact,
-        "contact_label": "hertz" if mat.contact_model == "hertz" else "hooke/stiffness, absolute_damping off",
-        "pair_model": model(friction),
-        "wall_model": model(wall_friction),
-        "friction_gg": mat.friction if friction else 0.0,
-        "friction_gw": mat.wall_friction if wall_friction else 0.0,
-        "rolling": rolling,
-        "gravity": scene.has(Effect.GRAVITY),
-        "integrator": "nve/sphere" if scene.has(Effect.ROTATION) else "nve",
-        "skin": SKIN * mat.diameter,
-    }
+    return ContactSettings(
+        version=orchestrator.__version__,
+        title=title,
+        scene=scene,
+        scene_hash=scene_hash(scene),
+        contact=contact,
+        contact_label="hertz" if mat.contact_model == "hertz" else "hooke/stiffness, absolute_damping off",
+        pair_model=model(friction),
+        wall_model=model(wall_friction),
+        friction_gg=mat.friction if friction else 0.0,
+        friction_gw=mat.wall_friction if wall_friction else 0.0,
+        rolling=rolling,
+        gravity=scene.has(Effect.GRAVITY),
+        integrator="nve/sphere" if scene.has(Effect.ROTATION) else "nve",
+        skin=SKIN * mat.diameter,
+    )
 
 
-def collision_context(scene: Scene) -> dict[str, Any]:
-    """Template context of a binary collision along z (grain–grain or grain on the plane z = 0)."""
+@dataclass(frozen=True)
+class CollisionAtom:
+    """A grain of the collision deck: its height and vertical velocity at the start."""
+
+    z: float  # m
+    vz: float  # m/s
+
+
+@dataclass(frozen=True)
+class DeckSettings:
+    """What every deck lays out: its contact law and its simulation box."""
+
+    common: ContactSettings
+    boundary: str  # LIGGGHTS's boundary styles along x, y, z
+    processors: tuple[int, int, int]
+    domain: tuple[float, ...]  # xlo xhi ylo yhi zlo zhi [m]
+
+
+@dataclass(frozen=True)
+class CollisionSettings(DeckSettings):
+    """Everything ``collision.in.j2`` lays out (SI units)."""
+
+    geo: CollisionGeometry
+    atoms: tuple[CollisionAtom, ...]
+    gap: float  # initial gap [m]
+    steps: int
+    thermo_every: int
+    trajectory_line: str
+    trajectory_title: str
+
+
+def collision_settings(scene: Scene) -> CollisionSettings:
+    """Settings of a binary collision along z (grain–grain or grain on the plane z = 0)."""
     geo = scene.geometry
     assert isinstance(geo, CollisionGeometry)
     contact = dem_contact(scene)
@@ -157,15 +303,15 @@ def collision_context(scene: Scene) -> dict[str, Any]:
     gap = COLLISION_GAP * pair.contact_time * v
     steps = math.ceil((gap / v + (1.0 + COLLISION_TAIL) * pair.contact_time) / contact.time_step)
     if geo.target == "wall":
-        atoms = [{"z": r + gap, "vz": -v}]
+        atoms = (CollisionAtom(r + gap, -v),)
         domain = (-d, d, -d, d, -d, 3 * d + gap)
         line, title = "${t} ${z1} ${vz1}", "# time z1 vz1"
     else:
-        atoms = [{"z": -(r + gap / 2), "vz": v / 2}, {"z": r + gap / 2, "vz": -v / 2}]
+        atoms = (CollisionAtom(-(r + gap / 2), v / 2), CollisionAtom(r + gap / 2, -v / 2))
         domain = (-d, d, -d, d, -2 * d - gap, 2 * d + gap)
         line, title = "${t} ${z1} ${z2} ${vz1} ${vz2}", "# time z1 z2 vz1 vz2"
-    ctx = _common(scene, contact, f"binary collision, grain on {geo.target}")
-    ctx.update(
+    return CollisionSettings(
+        common=contact_settings(scene, contact, f"binary collision, grain on {geo.target}"),
         geo=geo,
         boundary="f f f",
         processors=(1, 1, 1),
@@ -177,7 +323,6 @@ def collision_context(scene: Scene) -> dict[str, Any]:
         trajectory_line=line,
         trajectory_title=title,
     )
-    return ctx
 
 
 def dump_columns(scene: Scene) -> list[str]:
@@ -195,13 +340,13 @@ def dump_columns(scene: Scene) -> list[str]:
 FLOOR_FORCE_COLUMN = "f_force_walls[3]"
 
 
-def wall_force_columns(wall: dict[str, Any]) -> tuple[str, str]:
+def wall_force_columns(wall: SideWall) -> tuple[str, str]:
     """Dump columns of a side wall's normal and vertical (friction) force on each grain [N]."""
-    normal = 1 if wall["plane"] == "xplane" else 2
-    return f"f_force_{wall['id']}[{normal}]", f"f_force_{wall['id']}[3]"
+    normal = 1 if wall.plane == "xplane" else 2
+    return f"f_force_{wall.id}[{normal}]", f"f_force_{wall.id}[3]"
 
 
-def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
+def janssen_columns(side_walls: Sequence[SideWall]) -> list[str]:
     """Dump columns of the Janssen measurement: height, radius, the floor's vertical force and
     each side wall's :func:`wall_force_columns`."""
     return ["z", "radius", FLOOR_FORCE_COLUMN] + [c for wall in side_walls for c in wall_force_columns(wall)]
@@ -210,12 +355,7 @@ def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
 def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
     """Steps between two recycling operations: Beverloo's Q (literature C, k) × chunk ≤
     RECYCLE_FRACTION × N, and chunk ≤ MAX_CHUNK_TIME."""
-    geo = scene.geometry
-    d = scene.material.diameter
-    q_estimate = float(
-        beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), d, BEVERLOO_C, BEVERLOO_K,
-                           FILL_PACKING, g=scene.gravity)
-    )
+    q_estimate = literature_flow_rate(scene, FILL_PACKING)
     chunk_time = MAX_CHUNK_TIME
     if q_estimate > 0:
         chunk_time = min(chunk_time, RECYCLE_FRACTION * n_grains / q_estimate)
@@ -235,8 +375,63 @@ def expected_waves(n_grains: int, levels: geom.SiloLevels, area: float, d: float
     return max(1, math.ceil(n_grains / per_wave))
 
 
-def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
-    """Template context of the silo: fill, settle, open, discharge with optional recycling."""
+@dataclass(frozen=True)
+class Seeds:
+    """Prime seeds of the pour: particle template, distribution and the fill's insertion."""
+
+    template: int
+    distribution: int
+    fill: int
+
+
+@dataclass(frozen=True)
+class SiloSettings(DeckSettings):
+    """Everything ``silo.in.j2`` lays out (SI units; boxes are xlo xhi ylo yhi zlo zhi [m])."""
+
+    geo: SiloGeometry
+    levels: geom.SiloLevels
+    n_grains: int
+    fill_box: tuple[float, ...]
+    recycle_box: tuple[float, ...]
+    side_walls: tuple[SideWall, ...]
+    seeds: Seeds
+    recycle_seeds: tuple[int, ...]  # one per chunk of a cycle
+    seed_cycles: int  # times the discharge goes through recycle_seeds
+    wave_steps: int
+    max_waves: int
+    settle_steps: int
+    chunk_steps: int
+    cycle_chunks: int  # chunks in one cycle
+    n_chunks: int  # chunks in all: seed_cycles × cycle_chunks
+    discharge_steps: int
+    thermo_every: int
+    flow_rate: bool
+    flow_every: int
+    recycling: bool
+    dump: bool
+    dump_columns: tuple[str, ...]
+    dump_every: int
+    dump_region: Optional[tuple[float, ...]]  # None: every grain
+    dump_file: str
+    janssen: bool
+    janssen_file: str
+    janssen_columns: tuple[str, ...]
+    janssen_steps: int
+    janssen_every: int
+
+
+def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
+    """The plane walls of the non-periodic sides."""
+    walls: list[SideWall] = []
+    if not geo.periodic_x:
+        walls += [SideWall("wall_x0", "xplane", 0.0, geo.width_y), SideWall("wall_x1", "xplane", geo.width_x, geo.width_y)]
+    if not geo.periodic_y:
+        walls += [SideWall("wall_y0", "yplane", 0.0, geo.width_x), SideWall("wall_y1", "yplane", geo.width_y, geo.width_x)]
+    return tuple(walls)
+
+
+def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
+    """Settings of the silo: fill, settle, open, discharge with optional recycling."""
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     contact = dem_contact(scene)
@@ -246,31 +441,31 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
     n_grains = geom.expected_grain_count(geo, d, FILL_PACKING)
     levels = geom.silo_levels(geo, d, n_grains, FILL_PACKING, FILL_REGION_FACTOR)
     chunk_steps = recycle_chunk_steps(scene, n_grains, dt)
-    n_chunks = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
+    recycling = scene.has(Effect.RECYCLING)
+    wanted = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
+    # cycles of at most RECYCLE_SEEDS chunks, of equal length: a cycle more than wanted at most
+    seed_cycles = math.ceil(wanted / RECYCLE_SEEDS) if recycling else 1
+    cycle_chunks = math.ceil(wanted / seed_cycles)
+    n_chunks = seed_cycles * cycle_chunks
     discharge_steps = n_chunks * chunk_steps
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
-    x0, x1, y0, y1 = geom.orifice_bounds(geo)
+    x0, x1, y0, y1 = orifice_bounds(geo)
     # lateral limits of insertion regions: grains entirely inside the walls (not needed if periodic)
     xlo, xhi = (0.0, geo.width_x) if geo.periodic_x else (r, geo.width_x - r)
     ylo, yhi = (0.0, geo.width_y) if geo.periodic_y else (r, geo.width_y - r)
-    columns = dump_columns(scene)
+    columns = tuple(dump_columns(scene))
+    dump_region: Optional[tuple[float, ...]]
     if scene.wants(Output.PARTICLES_VTK):
         dump_region = None  # ParaView gets every grain
     elif scene.wants(Output.VELOCITY_PROFILES):
         dump_region = (0.0, geo.width_x, 0.0, geo.width_y, -r, geo.height)
     else:  # packing only: grains that may intersect the slab above the orifice
         dump_region = (x0 - r, x1 + r, y0 - r, y1 + r, -r, PACKING_SLAB * d + r)
-    side_walls = []
-    if not geo.periodic_x:
-        side_walls += [{"id": "wall_x0", "plane": "xplane", "position": 0.0, "width": geo.width_y},
-                       {"id": "wall_x1", "plane": "xplane", "position": geo.width_x, "width": geo.width_y}]
-    if not geo.periodic_y:
-        side_walls += [{"id": "wall_y0", "plane": "yplane", "position": 0.0, "width": geo.width_x},
-                       {"id": "wall_y1", "plane": "yplane", "position": geo.width_y, "width": geo.width_x}]
+    side_walls = silo_side_walls(geo)
     janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
-    seeds = primes_from(10_000 + scene.seed, 3 + n_chunks)
-    ctx = _common(scene, contact, "box silo discharge")
-    ctx.update(
+    seeds = primes_from(seed_start(scene.seed), 3 + (cycle_chunks if recycling else 0))
+    return SiloSettings(
+        common=contact_settings(scene, contact, "box silo discharge"),
         geo=geo,
         boundary=f"{'p' if geo.periodic_x else 'f'} {'p' if geo.periodic_y else 'f'} f",
         processors=geom.processor_grid(np_, geo.width_x, geo.width_y),
@@ -282,18 +477,20 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         fill_box=(0.0, geo.width_x, 0.0, geo.width_y, 0.0, levels.fill_top),
         recycle_box=(xlo, xhi, ylo, yhi, levels.recycle_bottom, levels.recycle_top),
         side_walls=side_walls,
-        seeds={"template": seeds[0], "distribution": seeds[1], "fill": seeds[2]},
-        recycle_seeds=seeds[3:],
+        seeds=Seeds(*seeds[:3]),
+        recycle_seeds=tuple(seeds[3:]),
+        seed_cycles=seed_cycles,
         wave_steps=wave_steps(scene, levels, dt),
         max_waves=MAX_WAVES,
         settle_steps=max(1, round(scene.numerics.settle_time / dt)),
         chunk_steps=chunk_steps,
+        cycle_chunks=cycle_chunks,
         n_chunks=n_chunks,
         discharge_steps=discharge_steps,
         thermo_every=chunk_steps,
         flow_rate=scene.wants(Output.FLOW_RATE),
         flow_every=max(1, discharge_steps // FLOW_SAMPLES),
-        recycling=scene.has(Effect.RECYCLING),
+        recycling=recycling,
         dump=bool(columns),
         dump_columns=columns,
         dump_every=max(1, round(interval / dt)),
@@ -301,50 +498,53 @@ def silo_context(scene: Scene, np_: int = 1) -> dict[str, Any]:
         dump_file=DUMP_FILE,
         janssen=scene.wants(Output.JANSSEN_STRESS),
         janssen_file=JANSSEN_FILE,
-        janssen_columns=janssen_columns(side_walls),
+        janssen_columns=tuple(janssen_columns(side_walls)),
         janssen_steps=janssen_steps,
         janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
     )
-    return ctx
 
 
-def render(template: str, context: dict[str, Any]) -> str:
-    """Render ``templates/liggghts/<template>`` with ``context``."""
-    return _environment().get_template(template).render(**context)
+def template_context(settings: DeckSettings) -> dict[str, Any]:
+    """The Jinja context of ``settings``: its fields and those of its contact settings, by name."""
+    def shallow(obj: Any) -> dict[str, Any]:
+        return {f.name: getattr(obj, f.name) for f in fields(obj)}
+
+    context = shallow(settings.common)
+    context.update((name, value) for name, value in shallow(settings).items() if name != "common")
+    return context
+
+
+def render(template: str, settings: DeckSettings) -> str:
+    """Render ``templates/liggghts/<template>`` with ``settings``."""
+    return _environment().get_template(template).render(**template_context(settings))
 
 
 def build_deck(scene: Scene, np_: int = 1) -> Deck:
     """The deck of a silo or collision scene, its extra files and the numbers analysis needs."""
     if isinstance(scene.geometry, CollisionGeometry):
-        ctx = collision_context(scene)
-        text = render("collision.in.j2", ctx)
-        meta = {"kind": "collision", "steps": ctx["steps"], "time_step": ctx["contact"].time_step,
-                "simulated_time": ctx["steps"] * ctx["contact"].time_step}
-        return Deck(text, {}, meta)
-    ctx = silo_context(scene, np_)
-    text = render("silo.in.j2", ctx)
+        collision = collision_settings(scene)
+        plan = CollisionPlan(collision.common.contact.time_step, collision.steps)
+        return Deck(render("collision.in.j2", collision), plan)
+    silo = silo_settings(scene, np_)
     files = {}
-    if ctx["recycling"]:
-        files["seeds.txt"] = "\n".join(str(p) for p in ctx["recycle_seeds"]) + "\n"
-    dt = ctx["contact"].time_step
-    geo = scene.geometry
-    waves = expected_waves(ctx["n_grains"], ctx["levels"], geo.width_x * geo.width_y, scene.material.diameter)
-    before_opening = waves * ctx["wave_steps"] + ctx["settle_steps"]  # an estimate: waves vary
-    if ctx["janssen"]:
-        before_opening += ctx["janssen_steps"]
-    meta = {
-        "kind": "silo",
-        "time_step": dt,
-        "n_grains": ctx["n_grains"],
-        "steps": before_opening + ctx["discharge_steps"],
-        "simulated_time": (before_opening + ctx["discharge_steps"]) * dt,
-        "discharge_time": ctx["discharge_steps"] * dt,
-        "chunk_steps": ctx["chunk_steps"],
-        "dump_columns": ctx["dump_columns"],
-        "dump_every": ctx["dump_every"],
-        "janssen": ctx["janssen"],
-        "side_walls": ctx["side_walls"],  # id, plane, position and horizontal width [m] of each
-        "levels": ctx["levels"].__dict__,
-        "processors": ctx["processors"],
-    }
-    return Deck(text, files, meta)
+    if silo.recycling:
+        files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
+    geo = silo.geo
+    waves = expected_waves(silo.n_grains, silo.levels, geo.width_x * geo.width_y, scene.material.diameter)
+    before_opening = waves * silo.wave_steps + silo.settle_steps  # an estimate: waves vary
+    if silo.janssen:
+        before_opening += silo.janssen_steps
+    plan = SiloPlan(
+        time_step=silo.common.contact.time_step,
+        n_grains=silo.n_grains,
+        steps=before_opening + silo.discharge_steps,
+        discharge_steps=silo.discharge_steps,
+        chunk_steps=silo.chunk_steps,
+        dump_columns=silo.dump_columns,
+        dump_every=silo.dump_every,
+        janssen=silo.janssen,
+        side_walls=silo.side_walls,
+        levels=silo.levels,
+        processors=silo.processors,
+    )
+    return Deck(render("silo.in.j2", silo), plan, files)

@@ -31,7 +31,7 @@ from orchestrator.theory.couette import (critical_lambda, lambda_c_power_law, la
                                          solve_couette)
 from orchestrator.theory.errors import require
 from orchestrator.theory.poiseuille import solve_poiseuille
-from orchestrator.theory.silo import beverloo_flow_rate, fit_beverloo, hydraulic_diameter
+from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate, fit_beverloo, hydraulic_diameter
 
 theory_app = typer.Typer(help="Closed-form theory: Couette and Poiseuille µ(I) profiles, "
                               "contact parameters, Beverloo flow rates (thesis ch. 2-5).",
@@ -308,8 +308,8 @@ def beverloo(d: float = typer.Option(..., "--d", help=_in("--d", "grain diameter
              orifice: List[float] = typer.Option([], "--orifice", help=_in("--orifice", "orifice diameter D [m] (repeat)")),
              lx: List[float] = typer.Option([], "--lx", help=_in("--lx", "rectangular orifice side L_tx [m] (repeat)")),
              ly: List[float] = typer.Option([], "--ly", help=_in("--ly", "rectangular orifice side L_ty [m] (repeat)")),
-             C: float = typer.Option(0.58, "--C", help=_in("--C", "Beverloo constant C")),
-             k: float = typer.Option(1.4, "--k", help=_in("--k", "Beverloo constant k")),
+             C: float = typer.Option(BEVERLOO_C, "--C", help=_in("--C", "Beverloo constant C")),
+             k: float = typer.Option(BEVERLOO_K, "--k", help=_in("--k", "Beverloo constant k")),
              dim: int = typer.Option(3, "--dim", min=2, max=3, help="3 (Q ∝ (D-kd)^5/2) or 2 ((D-kd)^3/2)"),
              fit: Optional[Path] = typer.Option(None, "--fit", help="CSV D,Q[,sigma]: fit C and k"),
              as_json: bool = JsonOption) -> None:

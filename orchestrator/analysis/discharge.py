@@ -3,8 +3,8 @@
 Q(t) is the slope of the cumulative count N(t). The steady window is found automatically by the
 MSER rule (White 1997) on batch rates: discard the first d batches where d minimises
 MSER(d) = Σ_{k≥d} (r_k - r̄_d)² / (K - d)², the variance of the mean of what is kept; d is
-searched over the first half. Q and its 95 % confidence interval come from block averaging inside
-the window: equal-length blocks' rates r_b, Q = mean(r_b), CI = t_{0.975, n-1} s(r_b)/√n.
+searched over the first half. Q and its 95 % confidence interval inside the window come from
+batch means sized by the correlation time of the sampled rates (:mod:`.precision`).
 """
 
 from __future__ import annotations
@@ -16,9 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 
-#: Batches for the MSER steady-state detection; blocks for the confidence interval.
+#: Batches for the MSER steady-state detection.
 MSER_BATCHES = 20
-CI_BLOCKS = 10
 
 
 def batch_rates(t: ArrayLike, count: ArrayLike, edges: ArrayLike) -> NDArray[np.float64]:
@@ -66,29 +65,3 @@ def steady_window(t: ArrayLike, count: ArrayLike, batches: int = MSER_BATCHES) -
         f"the first {d_best} batches are the transient"
     )
     return SteadyWindow(float(edges[d_best]), float(t[-1]), d_best, batches, criterion)
-
-
-@dataclass(frozen=True)
-class RateEstimate:
-    """Mean rate [1/s] with the half-width of its 95 % confidence interval, from block rates."""
-
-    mean: float
-    ci95: float
-    block_rates: tuple[float, ...]
-    block_length: float  # s
-
-
-def block_average_rate(t: ArrayLike, count: ArrayLike, start: float, end: float,
-                       blocks: int = CI_BLOCKS) -> RateEstimate:
-    """Q in [start, end] from ``blocks`` equal blocks; CI from Student's t with blocks - 1 dof.
-
-    Blocks must be longer than the correlation time of the flow for the CI to hold; with ~10
-    blocks of ≥ 10 ms each (hundreds of grains) a silo discharge is comfortably decorrelated.
-    """
-    if not end > start:
-        raise ValueError(f"empty window [{start}, {end}]")
-    edges = np.linspace(start, end, blocks + 1)
-    rates = batch_rates(t, count, edges)
-    mean = float(rates.mean())
-    ci = float(stats.t.ppf(0.975, blocks - 1) * rates.std(ddof=1) / math.sqrt(blocks)) if blocks > 1 else math.inf
-    return RateEstimate(mean, ci, tuple(float(r) for r in rates), float(edges[1] - edges[0]))

@@ -12,8 +12,9 @@ The method, step by step (docs/precision.md):
    per independent one; Chodera 2016's estimator, as implemented by ``kim-convergence``);
 2. batches of m = ⌈BATCH_OVER_INEFFICIENCY · g⌉ samples: the lag-1 correlation of adjacent batch
    means is then about g / (2m) = 5 %, so the batch-means variance is within ~10 % of the truth;
-3. at least MIN_BATCHES batches (fewer: the precision is not known yet), at most MAX_BATCHES
-   (more data: longer batches, fewer but more independent);
+3. at least MIN_BATCHES batches, at most MAX_BATCHES (more data: longer batches, fewer but more
+   independent); a series too short for MIN_BATCHES decorrelated batches is cut into MIN_BATCHES
+   shorter ones and flagged (its interval may be too narrow: a run never stops on it);
 4. Q = mean of the batch means, 95 % half-width t_{0.975, B-1} s_B / √B (Student, B - 1 dof).
 
 The same estimate serves the stopping rule of a run with a target precision and the interval that
@@ -24,10 +25,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import stats
+
+from orchestrator.analysis.discharge import SteadyWindow, steady_window
 
 #: Batch length in units of the statistical inefficiency g (see the module docstring, step 2).
 BATCH_OVER_INEFFICIENCY = 10.0
@@ -47,34 +51,37 @@ class BatchMeans:
     mean : float
         Mean of the series (for sampled rates: Q, in grains/s or kg/s).
     ci95 : float
-        Half-width of the 95 % confidence interval of ``mean``, same unit; ``inf`` when the
-        series holds fewer than :data:`MIN_BATCHES` decorrelated batches.
-    batches : int
-        Number of batches B used (0 when the precision is not known yet).
+        Half-width of the 95 % confidence interval of ``mean``, same unit.
+    batch_means : tuple of float
+        The B batch means (B = ``len(batch_means)``), same unit.
     batch_size : int
         Samples per batch m.
     inefficiency : float
         Statistical inefficiency g of the series (samples per independent sample, ≥ 1).
     samples : int
         Samples n in the series.
+    decorrelated : bool
+        Whether every batch spans at least BATCH_OVER_INEFFICIENCY · g samples, so the interval
+        can be trusted; False for a series too short for :data:`MIN_BATCHES` such batches.
     """
 
     mean: float
     ci95: float
-    batches: int
+    batch_means: tuple[float, ...]
     batch_size: int
     inefficiency: float
     samples: int
+    decorrelated: bool
+
+    @property
+    def batches(self) -> int:
+        """Number of batches B."""
+        return len(self.batch_means)
 
     @property
     def relative_ci95(self) -> float:
-        """Half-width over the mean (``inf`` for a zero mean or an unknown interval)."""
-        return abs(self.ci95 / self.mean) if self.mean != 0 and math.isfinite(self.ci95) else math.inf
-
-    @property
-    def known(self) -> bool:
-        """Whether there were enough decorrelated batches to state an interval."""
-        return self.batches >= MIN_BATCHES
+        """Half-width over the mean (``inf`` for a zero mean)."""
+        return abs(self.ci95 / self.mean) if self.mean != 0 else math.inf
 
 
 def statistical_inefficiency(series: ArrayLike) -> float:
@@ -104,37 +111,41 @@ def batch_means(series: ArrayLike, confidence: float = CONFIDENCE) -> BatchMeans
     Parameters
     ----------
     series : array_like, 1-D
-        Equally spaced samples of a stationary quantity (e.g. sampled discharge rates).
+        Equally spaced samples of a stationary quantity (e.g. sampled discharge rates), at
+        least ``2 * MIN_BATCHES``.
     confidence : float
         Confidence level of the interval, in (0, 1).
 
     Returns
     -------
     BatchMeans
-        With ``ci95 = inf`` and ``batches = 0`` when fewer than :data:`MIN_BATCHES` batches of
-        ⌈10 g⌉ samples fit in the series: the series is too short to state its precision. The
-        first samples that do not fill a whole batch are left out (the most recent are kept).
+        When fewer than :data:`MIN_BATCHES` batches of ⌈10 g⌉ samples fit in the series, the
+        series is cut into :data:`MIN_BATCHES` shorter batches and ``decorrelated`` is False:
+        the interval may then be too narrow, and a run must not stop on it. The first samples
+        that do not fill a whole batch are left out (the most recent are kept).
 
     Raises
     ------
     ValueError
-        If ``confidence`` is not in (0, 1) or the series has fewer than 4 samples.
+        If ``confidence`` is not in (0, 1) or the series has fewer than ``2 * MIN_BATCHES``
+        samples.
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence}: must be in (0, 1)")
     x = np.asarray(series, dtype=float)
-    g = statistical_inefficiency(x)
     n = x.size
+    if n < 2 * MIN_BATCHES:
+        raise ValueError(f"batch means need at least {2 * MIN_BATCHES} samples, got {n}")
+    # a constant series (a perfectly regular flow) has no fluctuation to correlate
+    g = statistical_inefficiency(x) if np.ptp(x) > 0 else 1.0
     size = max(1, math.ceil(BATCH_OVER_INEFFICIENCY * g))
-    count = n // size
-    if count < MIN_BATCHES:
-        return BatchMeans(float(x.mean()), math.inf, 0, size, g, n)
-    if count > MAX_BATCHES:
-        count = MAX_BATCHES
-        size = n // count
+    count = min(n // size, MAX_BATCHES)
+    decorrelated = count >= MIN_BATCHES
+    count = max(count, MIN_BATCHES)
+    size = n // count
     means = x[n - count * size:].reshape(count, size).mean(axis=1)
     half = float(stats.t.ppf(0.5 + confidence / 2, count - 1) * means.std(ddof=1) / math.sqrt(count))
-    return BatchMeans(float(means.mean()), half, count, size, g, n)
+    return BatchMeans(float(means.mean()), half, tuple(float(m) for m in means), size, g, n, decorrelated)
 
 
 def sampled_rates(t: ArrayLike, count: ArrayLike, start: float = -math.inf,
@@ -164,3 +175,51 @@ def sampled_rates(t: ArrayLike, count: ArrayLike, start: float = -math.inf,
     if dt.size and (np.any(dt <= 0) or np.ptp(dt) > 0.01 * np.mean(dt)):
         raise ValueError("the flow record's sample times must increase at a uniform interval")
     return np.diff(count) / dt
+
+
+@dataclass(frozen=True)
+class DischargePrecision:
+    """Q over the steady window of a (possibly still growing) flow record, and whether it is
+    known to a target precision.
+
+    Attributes
+    ----------
+    window : SteadyWindow
+        The steady window (MSER), in the record's time [s].
+    rate : BatchMeans or None
+        Q [1/s] with its interval; None while the window holds fewer than 2 · MIN_BATCHES samples.
+    target : float
+        The requested relative 95 % half-width (``inf``: no target).
+    """
+
+    window: SteadyWindow
+    rate: Optional[BatchMeans]
+    target: float = math.inf
+
+    @property
+    def reached(self) -> bool:
+        """True once the interval is trustworthy (decorrelated batches) and within the target."""
+        return self.rate is not None and self.rate.decorrelated and self.rate.relative_ci95 <= self.target
+
+
+def discharge_precision(t: ArrayLike, count: ArrayLike, target: float = math.inf) -> DischargePrecision:
+    """How precisely the flow record (t [s], cumulative count) knows Q, against ``target``.
+
+    The one estimate behind both a run's reported Q ± CI and its decision to stop early: the
+    steady window by MSER (:func:`~orchestrator.analysis.discharge.steady_window`), then
+    :func:`batch_means` of the sampled rates inside it.
+
+    Parameters
+    ----------
+    t, count : array_like
+        Sample times [s] (uniform interval) and the cumulative count (or mass [kg]) at them;
+        at least 3 samples.
+    target : float
+        Relative 95 % half-width to reach, > 0.
+    """
+    if not target > 0:
+        raise ValueError(f"target = {target}: must be > 0")
+    window = steady_window(t, count)
+    rates = sampled_rates(t, count, window.start, window.end)
+    rate = batch_means(rates) if rates.size >= 2 * MIN_BATCHES else None
+    return DischargePrecision(window, rate, target)

@@ -24,7 +24,9 @@ for every engine:
 * :func:`flow_metrics` (run, flow) → (metrics, steady window): ``tables/flow.csv``,
   ``tables/flow_rate_blocks.csv``, ``figures/discharge.png``, ``figures/n_grains.png``; keys
   ``flow_rate_grains_per_s``, ``flow_rate_ci95``, ``flow_rate_kg_per_s``, ``flow_rate_kg_per_s_ci95``,
-  ``flow_rate_block_length_s``, ``steady_window_s``, ``steady_window_criterion``,
+  ``flow_rate_block_length_s``, ``flow_rate_relative_ci95``, ``flow_rate_batches``,
+  ``flow_rate_statistical_inefficiency``, ``flow_rate_ci_decorrelated`` (the CI is batch means
+  sized by the correlation time, :mod:`.precision`), ``steady_window_s``, ``steady_window_criterion``,
   ``grains_discharged``, ``n_grains_min``, ``n_grains_max``, ``n_grains_in_silo_min``,
   ``n_grains_in_silo_max``;
 * :func:`particle_metrics` (scene, run, series, t_open, window): ``tables/orifice_packing.csv``,
@@ -47,7 +49,7 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.analysis import figures
-from orchestrator.analysis.discharge import block_average_rate, steady_window
+from orchestrator.analysis.precision import discharge_precision
 from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
@@ -147,7 +149,8 @@ def silo_probe(scene: Scene, expected_fill: float, planned_snapshots: float, rad
     )
 
 
-def flow_metrics(run: RunDirectory, flow: pd.DataFrame) -> tuple[dict[str, Any], Window]:
+def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
+                 target: float = math.inf) -> tuple[dict[str, Any], Window]:
     """Q with its 95 % CI in the automatic steady window (MSER), and the range of N.
 
     Parameters
@@ -157,7 +160,10 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame) -> tuple[dict[str, Any],
         and ``figures/n_grains.png``.
     flow : pandas.DataFrame
         The flow table, columns :data:`FLOW_COLUMNS` (t [s] since the opening, count, mass [kg],
-        atoms, inside); at least two rows.
+        atoms, inside), sampled at a uniform interval.
+    target : float
+        The scene's ``numerics.target_precision`` (relative 95 % half-width of Q), if any: the
+        metrics then say whether the run's Q met it.
 
     Returns
     -------
@@ -169,29 +175,38 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame) -> tuple[dict[str, Any],
     Raises
     ------
     ValueError
-        If a column is missing.
+        If a column is missing, or the steady window holds fewer than 20 samples.
     """
     missing = [c for c in FLOW_COLUMNS if c not in flow.columns]
     if missing:
         raise ValueError(f"the flow table has no column {', '.join(missing)} (needs {', '.join(FLOW_COLUMNS)})")
     run.write_table("flow", flow)
     t, count = flow["t"].to_numpy(), flow["count"].to_numpy()
-    window = steady_window(t, count)
-    rate = block_average_rate(t, count, window.start, window.end)
-    mass_rate = block_average_rate(t, flow["mass"].to_numpy(), window.start, window.end)
-    run.write_table("flow_rate_blocks", pd.DataFrame({"block": range(len(rate.block_rates)),
-                                                      "rate_grains_per_s": rate.block_rates}))
+    precision = discharge_precision(t, count, target)
+    window, rate = precision.window, precision.rate
+    if rate is None:
+        raise ValueError(f"the steady window [{window.start:g}, {window.end:g}] s holds too few flow "
+                         "samples for a confidence interval")
+    mass_rate = discharge_precision(t, flow["mass"].to_numpy()).rate
+    run.write_table("flow_rate_blocks", pd.DataFrame({"block": range(rate.batches),
+                                                      "rate_grains_per_s": rate.batch_means}))
     steady = (t >= window.start) & (t <= window.end)
     fig = figures.discharge_figure(t, count, window, rate.mean, rate.ci95, RATE_FIGURE_WINDOW)
     run.save_figure("discharge", fig)
     fig = figures.series_figure(t, flow["atoms"].to_numpy(), "grains in the simulation", "recycling keeps N")
     run.save_figure("n_grains", fig)
+    sample_interval = float(np.mean(np.diff(t)))
     metrics = {
         "flow_rate_grains_per_s": rate.mean,
         "flow_rate_ci95": rate.ci95,
-        "flow_rate_kg_per_s": mass_rate.mean,
-        "flow_rate_kg_per_s_ci95": mass_rate.ci95,
-        "flow_rate_block_length_s": rate.block_length,
+        "flow_rate_relative_ci95": rate.relative_ci95,
+        "flow_rate_kg_per_s": mass_rate.mean if mass_rate else math.nan,
+        "flow_rate_kg_per_s_ci95": mass_rate.ci95 if mass_rate else math.nan,
+        "flow_rate_block_length_s": rate.batch_size * sample_interval,
+        "flow_rate_batches": rate.batches,
+        # samples per independent sample; batches span ≥ 10 of them when the CI is decorrelated
+        "flow_rate_statistical_inefficiency": rate.inefficiency,
+        "flow_rate_ci_decorrelated": rate.decorrelated,
         "steady_window_s": [window.start, window.end],
         "steady_window_criterion": window.criterion,
         "grains_discharged": int(count[-1]),
@@ -200,6 +215,8 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame) -> tuple[dict[str, Any],
         "n_grains_in_silo_min": int(flow["inside"][steady].min()),
         "n_grains_in_silo_max": int(flow["inside"][steady].max()),
     }
+    if math.isfinite(target):
+        metrics.update(precision_target=target, precision_target_met=precision.reached)
     return metrics, (window.start, window.end)
 
 

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.analysis.precision import MIN_BATCHES, batch_means, sampled_rates, statistical_inefficiency
+from orchestrator.analysis.precision import (MIN_BATCHES, batch_means, discharge_precision, sampled_rates,
+                                            statistical_inefficiency)
 
 
 def correlated_counts(rng: np.random.Generator, n: int, rho: float, q: float = 4000.0,
@@ -43,7 +44,7 @@ def test_intervals_cover_the_true_rate_at_95_percent(rho):
         t, count = correlated_counts(rng, 3000, rho)
         rates = sampled_rates(t, count)
         est = batch_means(rates)
-        assert est.known
+        assert est.decorrelated
         covered += abs(est.mean - 4000.0) <= est.ci95
         naive = 1.96 * rates.std(ddof=1) / math.sqrt(rates.size)
         naive_covered += abs(rates.mean() - 4000.0) <= naive
@@ -54,12 +55,24 @@ def test_intervals_cover_the_true_rate_at_95_percent(rho):
         assert naive_covered / replicas < 0.8
 
 
-def test_short_series_has_no_known_precision():
+def test_short_series_is_flagged_and_never_reaches_a_target():
     rng = np.random.default_rng(3)
-    t, count = correlated_counts(rng, 60, 0.95)
+    t, count = correlated_counts(rng, 200, 0.95)
     est = batch_means(sampled_rates(t, count))
-    assert not est.known and est.ci95 == math.inf and est.relative_ci95 == math.inf
-    assert est.batches == 0 and est.batch_size * MIN_BATCHES > est.samples
+    # g = 39 for ρ = 0.95 (a short record underestimates it): ten decorrelated batches need
+    # thousands of samples, not 200
+    assert not est.decorrelated and est.batches == MIN_BATCHES and est.inefficiency > 2
+    precision = discharge_precision(t, count, target=10.0)  # a target any interval meets...
+    assert precision.rate.relative_ci95 < 10.0 and not precision.reached  # ...but not trusted
+    with pytest.raises(ValueError, match="at least 20 samples"):
+        batch_means(np.arange(19.0))
+
+
+def test_a_long_steady_record_reaches_its_target_and_a_tight_one_does_not():
+    rng = np.random.default_rng(5)
+    t, count = correlated_counts(rng, 3000, 0.5)
+    assert discharge_precision(t, count, target=0.05).reached
+    assert not discharge_precision(t, count, target=1e-4).reached
 
 
 def test_sampled_rates_window_and_spacing():

@@ -9,7 +9,8 @@ import pytest
 from scipy.integrate import quad
 
 from orchestrator.analysis.collision import measure_collision
-from orchestrator.analysis.discharge import block_average_rate, steady_window
+from orchestrator.analysis.discharge import steady_window
+from orchestrator.analysis.precision import batch_means, sampled_rates
 from orchestrator.analysis.packing import slab_packing_fraction, sphere_slab_volume
 from orchestrator.analysis.profiles import average_profile, fit_b_of_z, profile_sums
 from orchestrator.theory.silo import kinematic_velocity
@@ -44,11 +45,11 @@ def test_steady_window_finds_the_end_of_a_transient():
     count = np.where(t < 0.2, 0.0, 1000 * (t - 0.2)) + rng.normal(0, 0.3, t.size)
     window = steady_window(t, count)
     assert 0.2 <= window.start <= 0.3 and window.end == 1.0 and "MSER" in window.criterion
-    rate = block_average_rate(t, count, window.start, window.end)
+    rate = batch_means(sampled_rates(t, count, window.start, window.end))
     assert abs(rate.mean - 1000) < rate.ci95 < 20
 
 
-def test_block_ci_covers_the_true_rate():
+def test_batch_ci_covers_the_true_rate():
     """A Poisson discharge at 500/s: the 95 % CI covers 500 in about 95 % of realisations."""
     rng = np.random.default_rng(7)
     covered = 0
@@ -56,7 +57,7 @@ def test_block_ci_covers_the_true_rate():
         arrivals = np.cumsum(rng.exponential(1 / 500, 400))
         t = np.linspace(0, arrivals[-1] * 0.99, 1000)
         count = np.searchsorted(arrivals, t)
-        est = block_average_rate(t, count, t[0], t[-1])
+        est = batch_means(sampled_rates(t, count))
         covered += abs(est.mean - 500) <= est.ci95
     assert 0.88 <= covered / 200 <= 0.99
 
@@ -139,7 +140,8 @@ def _flow_table(rate: float, opening: float, t_end: float = 0.5) -> "pd.DataFram
 
 def test_flow_metrics_of_a_known_discharge(tmp_path):
     """An engine-agnostic flow table at 2000 grains/s after a 0.05 s start: Q to the quantisation
-    of the count (one grain in a block of ≥ 40 ms is < 0.05 % of it), the window after the start,
+    of the count (one grain over the ≥ 0.25 s window is < 0.2 % of it, and the batches' errors
+    alternate), the window after the start,
     the N range, and the tables every engine writes."""
     import pandas as pd
 
@@ -157,7 +159,9 @@ def test_flow_metrics_of_a_known_discharge(tmp_path):
     assert metrics["n_grains_min"] == metrics["n_grains_max"] == 1500 and metrics["n_grains_in_silo_min"] == 1420
     assert metrics["grains_discharged"] == 900
     blocks = pd.read_csv(run.tables / "flow_rate_blocks.csv")
-    assert len(blocks) == 10 and np.allclose(blocks["rate_grains_per_s"], 2000.0, rtol=0.03)
+    # each batch rate is 2000/s to one grain of quantisation in its batch
+    assert len(blocks) == metrics["flow_rate_batches"] >= 10
+    assert np.allclose(blocks["rate_grains_per_s"], 2000.0, atol=1.0 / metrics["flow_rate_block_length_s"])
     assert list(pd.read_csv(run.tables / "flow.csv").columns) == ["t", "count", "mass", "atoms", "inside"]
     assert (run.figures / "discharge.png").exists() and (run.figures / "n_grains.png").exists()
     with pytest.raises(ValueError, match="no column inside"):

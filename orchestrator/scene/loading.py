@@ -23,12 +23,42 @@ HASH_LENGTH = 12
 
 
 def read_toml(path: str | Path, what: str = "scene") -> dict[str, Any]:
-    """Parse a TOML file; a missing or malformed file is an InputError naming it."""
+    """Parse a TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to read (UTF-8 text, as TOML requires).
+    what : str
+        What the file is ("scene", "study"), for the message.
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    InputError
+        Naming the file when it is missing, a directory, unreadable, not UTF-8 text (binary,
+        latin-1, UTF-16) or not valid TOML.
+    """
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise InputError(f"{what} file {path}: not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} file {path}: is a directory; give a .toml file") from None
+    except OSError as exc:
+        raise InputError(f"{what} file {path}: cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{what} file {path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset "
+            f"{exc.start}); TOML files are UTF-8: re-save it as UTF-8"
+        ) from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{what} file {path}: not valid TOML ({exc})") from None
 

@@ -11,12 +11,15 @@ import math
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal, Optional, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from orchestrator.scene.effects import Effect, Output, rule_violations
 
 
 # --------------------------------------------------------------------------- bounded numbers
+# A scene is a file a person wrote: a quoted "300" or a `true` where a number belongs is a mistake
+# to report, not a value to coerce. Numbers accept TOML integers and floats (not booleans), integer
+# fields only integers, flags only booleans; every error states the whole allowed range.
 def _interval_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
     left = "(" if lo_open or lo is None else "["
     right = ")" if hi_open or hi is None else "]"
@@ -30,6 +33,13 @@ class AllowedRange:
     text: str
 
 
+def _toml_type(value: Any) -> str:
+    """How a value was written, in TOML terms, for messages ("a string", "a boolean", ...)."""
+    names = {bool: "a boolean", str: "a string", int: "an integer", float: "a float",
+             list: "an array", tuple: "an array", dict: "a table"}
+    return names.get(type(value), f"a {type(value).__name__}")
+
+
 def _bounded(
     lo: float | None = None,
     hi: float | None = None,
@@ -38,8 +48,19 @@ def _bounded(
     hi_open: bool = False,
     unit: str = "",
 ):
-    """A float type whose error message states the whole allowed interval (and its unit)."""
+    """A float type whose error message states the whole allowed interval (and its unit).
+
+    Accepts TOML integers and floats only: booleans and strings are refused, not converted.
+    """
     text = _interval_text(lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
+
+    def require_number(value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"must be a number in {text}, not {_toml_type(value)}")
+        try:
+            return float(value)
+        except OverflowError:  # an integer literal beyond the float range
+            raise ValueError(f"must be in {text}") from None
 
     def check(value: float) -> float:
         inside = math.isfinite(value)
@@ -51,15 +72,55 @@ def _bounded(
             raise ValueError(f"must be in {text}")
         return value
 
-    return Annotated[float, AfterValidator(check), AllowedRange(text)]
+    return Annotated[float, BeforeValidator(require_number), AfterValidator(check), AllowedRange(text)]
 
 
-Length = _bounded(0.0, None, lo_open=True, unit="m")
-NonNegative = _bounded(0.0, None)
+def bounded_integer(lo: int, hi: int):
+    """An integer type in [lo, hi]: TOML integers only (no booleans, floats or strings)."""
+    interval = f"[{lo}, {hi}]"
+
+    def check(value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"must be an integer in {interval}, not {_toml_type(value)}")
+        if not lo <= value <= hi:
+            raise ValueError(f"must be an integer in {interval}")
+        return value
+
+    return Annotated[int, BeforeValidator(check), AllowedRange(f"{interval} (integer)")]
+
+
+def _require_flag(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"must be true or false (a TOML boolean, unquoted), not {_toml_type(value)}")
+    return value
+
+
+def _require_text(value: Any) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"must be a string, not {_toml_type(value)}")
+    return value
+
+
+#: true | false only ("yes", 1 are refused).
+Flag = Annotated[bool, BeforeValidator(_require_flag)]
+#: A TOML string only (numbers are not turned into text).
+Text = Annotated[str, BeforeValidator(_require_text)]
+
+# Physical bounds of the scene's numbers. They are wide (a user may explore), but every value inside
+# them gives a deck and a mesh the solvers accept: 1e300 m boxes or N/m springs never reach a solver.
+#: Any length of the scene [m]: a micron powder to a 1 km box (the grain and cell counts bound
+#: their combinations, see orchestrator.scene.feasibility).
+MIN_LENGTH, MAX_LENGTH = 1e-6, 1e3
+Length = _bounded(MIN_LENGTH, MAX_LENGTH, unit="m")
 FrictionCoefficient = _bounded(0.0, 10.0)
+Seconds = _bounded(0.0, 1e4, unit="s")
+#: Most grains a scene may hold (given, or estimated from the fill height).
+MAX_GRAINS = 10_000_000
 
 #: Velocity-Verlet on a linear spring is stable for ω dt < 2, with ω ≈ π / t_c: dt/t_c < 2/π.
 VERLET_STABILITY_FRACTION = 2.0 / math.pi
+#: LIGGGHTS seeds are 32-bit integers; the deck's seeds are the primes from 10000 + seed upwards.
+MAX_SEED = 1_000_000_000
 
 
 class _Strict(BaseModel):
@@ -70,23 +131,23 @@ class _Strict(BaseModel):
 class Material(_Strict):
     """Grains and their contact law (thesis §2.4) and, for the continuum, the µ(I) law (§4)."""
 
-    diameter: Length = Field(description="grain diameter d [m]")
-    density: _bounded(0.0, None, lo_open=True, unit="kg/m³") = Field(
+    diameter: _bounded(MIN_LENGTH, 1.0, unit="m") = Field(description="grain diameter d [m]")
+    density: _bounded(1.0, 1e5, unit="kg/m³") = Field(
         2500.0, description="solid density ρ_s [kg/m³]"
     )
-    restitution: _bounded(0.0, 1.0, lo_open=True) = Field(
+    restitution: _bounded(0.01, 1.0) = Field(
         0.885, description="normal coefficient of restitution e_n (grain–grain)"
     )
-    contact_time: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+    contact_time: Optional[_bounded(1e-9, 1.0, unit="s")] = Field(
         None, description="binary grain–grain collision time t_c [s]; give this or stiffness"
     )
-    stiffness: Optional[_bounded(0.0, None, lo_open=True, unit="N/m")] = Field(
+    stiffness: Optional[_bounded(1e-6, 1e12, unit="N/m")] = Field(
         None, description="normal spring stiffness k_n [N/m]; give this or contact_time"
     )
     stiffness_ratio: _bounded(0.0, 1.0, lo_open=True) = Field(
         2.0 / 7.0, description="k_t / k_n (thesis default 2/7, bound eq. 2.12)"
     )
-    tangential_damping: NonNegative = Field(
+    tangential_damping: _bounded(0.0, 1.0) = Field(
         0.0, description="γ_t as a fraction of γ_n (thesis: 0)"
     )
     friction: FrictionCoefficient = Field(0.5, description="grain–grain Coulomb µ")
@@ -95,7 +156,7 @@ class Material(_Strict):
     contact_model: Literal["hooke", "hertz"] = Field(
         "hooke", description="'hooke' (linear spring–dashpot, thesis eq. 2.5) or 'hertz'"
     )
-    youngs_modulus: Optional[_bounded(0.0, None, lo_open=True, unit="Pa")] = Field(
+    youngs_modulus: Optional[_bounded(1e3, 1e13, unit="Pa")] = Field(
         None, description="Young's modulus E [Pa] (hertz only)"
     )
     poisson_ratio: _bounded(0.0, 0.5, hi_open=True) = Field(0.3, description="Poisson ratio ν (hertz only)")
@@ -110,11 +171,11 @@ class Rheology(_Strict):
     )
     mu_s: _bounded(0.0, 5.0, lo_open=True) = Field(0.3819, description="static friction µs = tan 20.9°")
     mu_2: _bounded(0.0, 5.0, lo_open=True) = Field(0.6435, description="limiting friction µ2 = tan 32.76°")
-    I0: _bounded(0.0, None, lo_open=True) = Field(0.279, description="inertial-number scale I0")
-    packing_fraction: _bounded(0.0, 0.74048, lo_open=True) = Field(
+    I0: _bounded(1e-4, 10.0) = Field(0.279, description="inertial-number scale I0")
+    packing_fraction: _bounded(0.1, 0.74048) = Field(
         0.6, description="φ = ρ/ρ_s, bulk over solid density (at most the FCC packing 0.7405)"
     )
-    viscosity: Optional[_bounded(0.0, None, lo_open=True, unit="Pa s")] = Field(
+    viscosity: Optional[_bounded(1e-6, 1e9, unit="Pa s")] = Field(
         None, description="dynamic viscosity for the Newtonian check [Pa s]"
     )
 
@@ -129,15 +190,15 @@ class SiloGeometry(_Strict):
     height: Length = Field(description="L_z [m]")
     orifice_x: Length = Field(description="orifice width along x, L_tx [m]")
     orifice_y: Length = Field(description="orifice width along y, L_ty [m]")
-    orifice_center: Optional[tuple[float, float]] = Field(
+    orifice_center: Optional[tuple[_bounded(0.0, MAX_LENGTH, unit="m"), _bounded(0.0, MAX_LENGTH, unit="m")]] = Field(
         None, description="(x, y) of the orifice centre [m]; default: centre of the floor"
     )
     fill_height: Optional[Length] = Field(None, description="fill height H [m]")
-    n_grains: Optional[Annotated[int, Field(ge=1, le=10_000_000)]] = Field(
+    n_grains: Optional[bounded_integer(1, MAX_GRAINS)] = Field(
         None, description="number of grains N (instead of fill_height)"
     )
-    periodic_x: bool = Field(False, description="periodic side boundaries along x (no x walls)")
-    periodic_y: bool = Field(False, description="periodic along y: quasi-2-D silo, slot orifice")
+    periodic_x: Flag = Field(False, description="periodic side boundaries along x (no x walls)")
+    periodic_y: Flag = Field(False, description="periodic along y: quasi-2-D silo, slot orifice")
 
     @property
     def center(self) -> tuple[float, float]:
@@ -165,16 +226,16 @@ class ChannelGeometry(_Strict):
     )
     height: Length = Field(description="channel height H [m]")
     length: Optional[Length] = Field(None, description="channel length L_x [m] (inlet: 3 H)")
-    pressure: _bounded(0.0, None, lo_open=True, unit="Pa") = Field(
+    pressure: _bounded(1e-3, 1e9, unit="Pa") = Field(
         1000.0, description="confining pressure P0 at the top [Pa]"
     )
-    plate_velocity: Optional[_bounded(0.0, None, unit="m/s")] = Field(
+    plate_velocity: Optional[_bounded(0.0, 1e3, unit="m/s")] = Field(
         None, description="Couette: top plate velocity U0 [m/s]"
     )
-    pressure_gradient: Optional[_bounded(None, 0.0, hi_open=True, unit="Pa/m")] = Field(
+    pressure_gradient: Optional[_bounded(-1e9, 0.0, hi_open=True, unit="Pa/m")] = Field(
         None, description="Poiseuille: driving gradient K = dp/dx < 0 [Pa/m]"
     )
-    inflow_velocity: Optional[_bounded(0.0, None, unit="m/s")] = Field(
+    inflow_velocity: Optional[_bounded(0.0, 1e3, unit="m/s")] = Field(
         None, description="inlet: maximum of the parabolic inflow U_max [m/s]"
     )
 
@@ -194,12 +255,12 @@ class Regularisation(_Strict):
     kind: Literal["sqrt", "floor", "clip", "partial"] = Field(
         "sqrt", description="sqrt(|γ̇|²+δ²), floor |γ̇| ≥ γ_min, η clipping, or Barker–Gray partial"
     )
-    delta: _bounded(0.0, 10.0, lo_open=True) = Field(1e-6, description="δ of the sqrt form (final value)")
-    gamma_min: _bounded(0.0, 10.0, lo_open=True) = Field(1e-5, description="γ_min of the floor form")
-    eta_max: Optional[_bounded(0.0, None, lo_open=True)] = Field(
+    delta: _bounded(1e-12, 10.0) = Field(1e-6, description="δ of the sqrt form (final value)")
+    gamma_min: _bounded(1e-12, 10.0) = Field(1e-5, description="γ_min of the floor form")
+    eta_max: Optional[_bounded(1e-6, 1e12)] = Field(
         None, description="upper bound of η (dimensionless) for 'clip'"
     )
-    start: _bounded(0.0, 10.0, lo_open=True) = Field(
+    start: _bounded(1e-12, 10.0) = Field(
         1.0, description="continuation: first value of δ (or γ_min, 1/η_max), then divided down"
     )
     continuation_factor: _bounded(1.0, 1e3, lo_open=True) = Field(
@@ -210,21 +271,21 @@ class Regularisation(_Strict):
 class Numerics(_Strict):
     """Discretisation and solver controls; fields unused by the scene's engine are ignored."""
 
-    time_step_fraction: _bounded(0.0, VERLET_STABILITY_FRACTION, lo_open=True, hi_open=True) = (
+    time_step_fraction: _bounded(1e-4, VERLET_STABILITY_FRACTION, hi_open=True) = (
         Field(0.02, description="DEM time step as a fraction of t_c (Verlet stability: < 2/π)")
     )
     duration: _bounded(0.0, 1e4, lo_open=True, unit="s") = Field(
         0.2, description="simulated time after settling / opening [s]"
     )
-    settle_time: NonNegative = Field(0.05, description="DEM settling time before opening [s]")
-    output_interval: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+    settle_time: Seconds = Field(0.05, description="DEM settling time before opening [s]")
+    output_interval: Optional[_bounded(1e-9, 1e4, unit="s")] = Field(
         None, description="sampling interval of the requested outputs [s]; default: engine's"
     )
-    cells: Annotated[int, Field(ge=2, le=100_000)] = Field(64, description="FEM cells across H")
-    cells_x: Optional[Annotated[int, Field(ge=1, le=100_000)]] = Field(
+    cells: bounded_integer(2, 100_000) = Field(64, description="FEM cells across H")
+    cells_x: Optional[bounded_integer(1, 100_000)] = Field(
         None, description="FEM cells along the channel (2-D); default from the aspect ratio"
     )
-    element_degree: Annotated[int, Field(ge=1, le=4)] = Field(
+    element_degree: bounded_integer(1, 4) = Field(
         2, description="velocity degree k (Taylor–Hood Pk–Pk-1 in 2-D)"
     )
     reduction: Literal["1d", "2d"] = Field(
@@ -239,23 +300,23 @@ class Numerics(_Strict):
         "mixed for 1-D with the full divergence, primal otherwise",
     )
     regularisation: Regularisation = Regularisation()
-    newton_rtol: _bounded(0.0, 1.0, lo_open=True, hi_open=True) = Field(
+    newton_rtol: _bounded(1e-14, 1.0, hi_open=True) = Field(
         1e-10, description="Newton: relative residual tolerance"
     )
-    newton_max_iterations: Annotated[int, Field(ge=1, le=10_000)] = Field(
+    newton_max_iterations: bounded_integer(1, 10_000) = Field(
         100, description="Newton: iterations per continuation level"
     )
-    time_step: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+    time_step: Optional[_bounded(1e-12, 1e3, unit="s")] = Field(
         None, description="explicit time step [s] (FEM transient; DEM expert override)"
     )
     pressure_floor: _bounded(0.0, 1.0) = Field(
         1e-3, description="floor on P/P0 near a free surface (keeps I finite)"
     )
-    inflow_ramp_time: NonNegative = Field(
+    inflow_ramp_time: Seconds = Field(
         0.0, description="inlet channel: the inflow rises as (1 - cos(πt/T))/2 over this time T [s] "
         "(a start without pressure shock); 0 switches it on at t = 0"
     )
-    wall_time_limit: Optional[_bounded(0.0, None, lo_open=True, unit="s")] = Field(
+    wall_time_limit: Optional[_bounded(1e-3, 1e7, unit="s")] = Field(
         None, description="stop the solver after this many wall-clock seconds (a failure)"
     )
 
@@ -274,15 +335,15 @@ ENGINE_GEOMETRIES: dict[str, frozenset[str]] = {
 class Scene(_Strict):
     """A validated scene. Build with :func:`orchestrator.scene.load_scene` or ``Scene(**dict)``."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")] = Field(
+    name: Annotated[Text, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")] = Field(
         description="names the results folder <name>-<hash>: letters, digits, _ . -"
     )
     engine: EngineName = Field(description="liggghts | native | fenicsx | analytic")
-    description: str = Field("", description="free text, kept in scene.toml")
-    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = Field(
+    description: Annotated[Text, Field(max_length=10_000)] = Field("", description="free text, kept in scene.toml")
+    seed: bounded_integer(0, MAX_SEED) = Field(
         12345, description="random seed (insertion positions): same seed, same run"
     )
-    gravity: _bounded(0.0, 1000.0, lo_open=True, unit="m/s²") = Field(
+    gravity: _bounded(1e-3, 1e3, unit="m/s²") = Field(
         9.81, description="g [m/s²], used only with the 'gravity' effect"
     )
     effects: tuple[Effect, ...] = Field((), description="what is simulated (see the tables below)")
@@ -295,6 +356,12 @@ class Scene(_Strict):
     @model_validator(mode="after")
     def _consistent(self) -> "Scene":
         problems = _cross_field_problems(self)
+        if not problems:
+            # feasibility needs the derived contact parameters, which need this model: imported
+            # here to keep the module graph acyclic (model ← derived ← feasibility)
+            from orchestrator.scene.feasibility import feasibility_problems
+
+            problems = feasibility_problems(self)
         if problems:
             raise ValueError("\n".join(problems))
         return self
@@ -369,6 +436,8 @@ def _silo_problems(geo: SiloGeometry, d: float) -> list[str]:
         ("x", cx, geo.orifice_x, geo.width_x),
         ("y", cy, geo.orifice_y, geo.width_y),
     ):
+        if opening > width:
+            continue  # already refused above; the centre's interval would be empty
         if not (opening / 2 <= c <= width - opening / 2 + 1e-12 * width):
             problems.append(
                 f"geometry.orifice_center[{'xy'.index(axis)}] = {c:g} m: the orifice must lie in "

@@ -31,6 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from orchestrator.errors import InputError
 from orchestrator.scene import Scene, apply_overrides, scene_from_dict
 from orchestrator.scene.loading import read_toml, set_dotted
+from orchestrator.scene.model import Text, bounded_integer
 
 
 class _Strict(BaseModel):
@@ -41,9 +42,9 @@ class Executor(_Strict):
     """Where the runs of a study execute."""
 
     kind: Literal["local", "dask"] = "local"
-    workers: Annotated[int, Field(ge=1, le=4096)] = 1
-    np: Annotated[int, Field(ge=1, le=1024)] = 1
-    address: Optional[str] = Field(
+    workers: bounded_integer(1, 4096) = 1
+    np: bounded_integer(1, 1024) = 1
+    address: Optional[Text] = Field(
         None, description="dask scheduler address (tcp://host:8786); default: a local cluster"
     )
 
@@ -58,7 +59,26 @@ class Sweep(_Strict):
     model_config = ConfigDict(extra="allow", frozen=True)
     mode: Literal["grid", "zip"] = "grid"
 
+    @model_validator(mode="after")
+    def _values_are_lists_of_values(self) -> "Sweep":
+        for key, values in (self.model_extra or {}).items():
+            if isinstance(values, dict):
+                raise ValueError(
+                    f"sweep.{key}: a table, not a list of values; quote a dotted scene field: "
+                    f'"{key}.<field>" = [...]'
+                )
+            if isinstance(values, list) and not values:
+                raise ValueError(f"sweep.{key} = []: give at least one value (an empty list runs nothing)")
+        return self
+
     def parameters(self) -> dict[str, list[Any]]:
+        """Dotted scene field → its values (a single value counts as a list of one).
+
+        Returns
+        -------
+        dict of str to list
+            In the order of the file.
+        """
         extra = self.model_extra or {}
         return {key: list(values) if isinstance(values, list) else [values] for key, values in extra.items()}
 
@@ -66,10 +86,10 @@ class Sweep(_Strict):
 class Study(_Strict):
     """A validated study: ``points`` are the override lists of its runs, in order."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
-    scene: str
-    description: str = ""
-    set: tuple[str, ...] = ()
+    name: Annotated[Text, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
+    scene: Text
+    description: Text = ""
+    set: tuple[Text, ...] = ()
     sweep: Sweep = Sweep()
     executor: Executor = Executor()
     fit: Optional[Fit] = None
@@ -83,7 +103,13 @@ class Study(_Strict):
         return self
 
     def points(self) -> list[dict[str, Any]]:
-        """One dict ``{dotted key: value}`` per run."""
+        """The runs of the study.
+
+        Returns
+        -------
+        list of dict
+            One ``{dotted scene field: value}`` per run (``[{}]`` without a sweep: the base scene).
+        """
         params = self.sweep.parameters()
         if not params:
             return [{}]
@@ -95,18 +121,39 @@ class Study(_Strict):
 
 
 def load_study(path: str | Path) -> tuple[Study, list[Scene]]:
-    """Read a study and validate every scene it implies, before anything runs."""
+    """Read a study and validate every scene it implies, before anything runs.
+
+    Parameters
+    ----------
+    path : str or Path
+        The study's TOML file; its ``scene`` is relative to it.
+
+    Returns
+    -------
+    (Study, list of Scene)
+        The study and its validated scenes, one per point, in order.
+
+    Raises
+    ------
+    InputError
+        For an unreadable study or scene file, a bad study field, or any point's invalid scene.
+    """
     path = Path(path)
     raw = read_toml(path, "study")
     try:
         study = Study.model_validate(raw)
     except ValidationError as exc:
         lines = [
-            f"{'.'.join(map(str, e['loc'])) or 'study'}: {str(e['msg']).removeprefix('Value error, ')}"
+            f"{'.'.join(map(str, e['loc'])) or 'study'}"
+            + (f" = {e['input']!r}" if e["type"] not in ("missing", "extra_forbidden") and e["loc"] else "")
+            + f": {str(e['msg']).removeprefix('Value error, ')}"
             for e in exc.errors()
         ]
         raise InputError(f"invalid study {path}:\n  " + "\n  ".join(lines)) from None
-    base = apply_overrides(read_toml((path.parent / study.scene).resolve()), study.set)
+    try:
+        base = apply_overrides(read_toml((path.parent / study.scene).resolve()), study.set)
+    except InputError as exc:
+        raise InputError(f"study {path}: scene = {study.scene!r}: {exc}") from None
     scenes = []
     for index, point in enumerate(study.points()):
         raw = apply_overrides(base, [])

@@ -54,7 +54,7 @@ def test_bad_input_exits_2_before_anything_runs(tmp_path):
         "--set", "material.density=-1", cwd=tmp_path,
     )
     assert res.returncode == 2
-    assert "material.density = -1: must be in (0, inf) kg/m³" in res.stderr
+    assert "material.density = -1: must be in [1, 100000] kg/m³" in res.stderr
     assert not (tmp_path / "r").exists()
 
 

@@ -112,6 +112,7 @@ Text = Annotated[str, BeforeValidator(_require_text)]
 #: their combinations, see orchestrator.scene.feasibility).
 MIN_LENGTH, MAX_LENGTH = 1e-6, 1e3
 Length = _bounded(MIN_LENGTH, MAX_LENGTH, unit="m")
+Coordinate = _bounded(0.0, MAX_LENGTH, unit="m")
 FrictionCoefficient = _bounded(0.0, 10.0)
 Seconds = _bounded(0.0, 1e4, unit="s")
 #: Most grains a scene may hold (given, or estimated from the fill height).
@@ -190,7 +191,7 @@ class SiloGeometry(_Strict):
     height: Length = Field(description="L_z [m]")
     orifice_x: Length = Field(description="orifice width along x, L_tx [m]")
     orifice_y: Length = Field(description="orifice width along y, L_ty [m]")
-    orifice_center: Optional[tuple[_bounded(0.0, MAX_LENGTH, unit="m"), _bounded(0.0, MAX_LENGTH, unit="m")]] = Field(
+    orifice_center: Optional[tuple[Coordinate, Coordinate]] = Field(
         None, description="(x, y) of the orifice centre [m]; default: centre of the floor"
     )
     fill_height: Optional[Length] = Field(None, description="fill height H [m]")
@@ -339,7 +340,9 @@ class Scene(_Strict):
         description="names the results folder <name>-<hash>: letters, digits, _ . -"
     )
     engine: EngineName = Field(description="liggghts | native | fenicsx | analytic")
-    description: Annotated[Text, Field(max_length=10_000)] = Field("", description="free text, kept in scene.toml")
+    description: Annotated[Text, Field(max_length=10_000)] = Field(
+        "", description="free text, kept in scene.toml"
+    )
     seed: bounded_integer(0, MAX_SEED) = Field(
         12345, description="random seed (insertion positions): same seed, same run"
     )

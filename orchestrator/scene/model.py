@@ -248,7 +248,7 @@ Geometry = Annotated[
 
 # --------------------------------------------------------------------------- numerics
 class Regularisation(_Strict):
-    """How |γ̇| → 0 is kept finite in η = µ(I) P / |γ̇| (PHYSICS.md §3).
+    """How |γ̇| → 0 is kept finite in η = µ(I) P / |γ̇| (docs/physics.md §3.2).
 
     ``delta`` and ``gamma_min`` are dimensionless, in units of the flow's shear-rate scale.
     """

@@ -24,7 +24,7 @@ POISEUILLE_TOLERANCE = 1e-6
 MASS_TOLERANCE = 1e-10
 #: the thesis's gammaMin = 1e-5 s⁻¹ (Annex A listing), the shear rate below which its η is constant
 THESIS_GAMMA_MIN = 1e-5
-#: I0 of glass beads (PHYSICS.md §3): µ(I) is rate-independent for I ≪ I0
+#: I0 of glass beads (docs/physics.md §3.1): µ(I) is rate-independent for I ≪ I0
 I0 = 0.279
 
 

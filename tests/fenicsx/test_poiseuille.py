@@ -1,4 +1,4 @@
-"""Plane Poiseuille without gravity: convergence to the consistent variant (PHYSICS.md §4)."""
+"""Plane Poiseuille without gravity: convergence to the consistent variant (docs/physics.md §4.2)."""
 
 from __future__ import annotations
 

@@ -43,7 +43,7 @@ def test_inversion_reproduces_a_simulated_collision(pair: str) -> None:
 
 
 def test_silbert_parameters() -> None:
-    # reduced units m = d = g = 1: k_n = 2e5, γ_n = 50 per unit effective mass (PHYSICS.md §1)
+    # reduced units m = d = g = 1: k_n = 2e5, γ_n = 50 per unit effective mass (docs/physics.md §5)
     e, t = restitution_collision_time(2e5, 50 * 0.5, 0.5)
     assert t == pytest.approx(4.97e-3, rel=1e-3) and e == pytest.approx(0.88, abs=5e-3)
     e_wall, _ = restitution_collision_time(2e5, 50 * 1.0, 1.0)

@@ -118,7 +118,7 @@ def test_consistent_thresholds_and_plug() -> None:
     assert sol.plug_half_width == pytest.approx(R.mu_s, rel=1e-15)
     plug = np.linspace(0.5 - sol.plug_half_width, 0.5 + sol.plug_half_width, 5)
     assert np.all(sol.velocity(plug) == sol.u_max)
-    # PHYSICS.md §3: DOLFINx with δ → 3e-4 reaches Umax = 0.2177 here, 0.1 % from this limit
+    # docs/fenicsx.md: DOLFINx with δ → 3e-4 reaches Umax = 0.2177 here, 0.1 % from this limit
     assert sol.u_max == pytest.approx(0.2177, rel=1e-3)
     near_top = solve_poiseuille(hi - 1e-6, 20.0, "consistent")
     assert np.isfinite(near_top.u_max) and near_top.u_max > 10

@@ -31,7 +31,7 @@ def test_inverse_round_trip_against_brentq() -> None:
 
 def test_well_posed_window() -> None:
     lo, hi = GLASS_BEADS.well_posed_range()
-    # PHYSICS.md §3 quotes "roughly I < 0.02 and I > 0.85" as ill-posed
+    # Barker et al. (2015) for glass beads (docs/physics.md §3.3): ill-posed below 0.02 and above 0.85
     assert lo == pytest.approx(0.01936, rel=1e-3)
     assert hi == pytest.approx(0.8520, rel=1e-3)
     assert GLASS_BEADS.is_well_posed([0.1, 0.5]).all()

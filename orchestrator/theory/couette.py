@@ -62,12 +62,38 @@ class CouetteGroups:
 
 def couette_groups(H: float, d: float, U0: float, P0: float, rho_s: float,
                    phi: float = 0.6, g: float = 9.81) -> CouetteGroups:
-    """Groups (Λ, ε, α, φ) from gap H [m], grain diameter d [m], plate speed U0 [m/s],
-    plate pressure P0 [Pa], grain density rho_s [kg/m³], packing fraction phi, gravity g [m/s²].
+    """Dimensionless groups of plane Couette with gravity (§5.3.1): Λ = H/d, ε = ρ g d/P0, α = U0/sqrt(P0/ρs).
 
     The bulk density is ρ = φ ρs. Computed from the definitions: the thesis's quoted example
     (ρ = 1500, d = 0.5 mm, P0 = 1000 Pa, U0 = 0.1 m/s) gives ε ≈ 0.0074, α ≈ 0.158, not the
     "ε = 0.15, α = 0.007" printed in §5.3.3 (the two values are swapped).
+
+    Parameters
+    ----------
+    H : float
+        Gap [m].
+    d : float
+        Grain diameter [m].
+    U0 : float
+        Top plate speed [m/s].
+    P0 : float
+        Pressure on the top plate [Pa].
+    rho_s : float
+        Grain (solid) density [kg/m³].
+    phi : float
+        Packing fraction φ.
+    g : float
+        Gravity [m/s²]; 0 gives ε = 0.
+
+    Returns
+    -------
+    CouetteGroups
+        Λ, ε, α and φ.
+
+    Raises
+    ------
+    DomainError
+        For non-positive H, d, U0, P0, rho_s or φ, or a negative g.
     """
     for name, value in (("H", H), ("d", d), ("U0", U0), ("P0", P0), ("rho_s", rho_s), ("phi", phi)):
         require(value > 0, name, value, "(0, inf)")
@@ -88,10 +114,26 @@ def _check_groups(eps: float, alpha: float, lam: float | None = None) -> None:
 
 def couette_shear_rate(y: ArrayLike, lam: float, eps: float, alpha: float, mu2_minus_k1: float,
                        rheology: MuIRheology = GLASS_BEADS) -> NDArray[np.float64]:
-    """Single-zone shear rate γ̇*(y*) = du*/dy* (5.5) for a given δ = µ2 - k1 > 0.
+    """Single-zone shear rate γ̇*(y*) = du*/dy* (5.5) for a given δ = µ2 − k1 > 0.
 
-    ``k1 - µs P*`` is formed as ``κ + µs εΛ y*`` with κ = k1 - µs(1 + εΛ) = µ2 - µs(1 + εΛ) - δ,
+    ``k1 − µs P*`` is formed as ``κ + µs εΛ y*`` with κ = k1 − µs(1 + εΛ) = µ2 − µs(1 + εΛ) − δ,
     so that it is exact near the bottom when k1 is close to its critical value µs(1 + εΛ).
+
+    Parameters
+    ----------
+    y : array_like
+        Height y* = y/H, in [0, 1].
+    lam, eps, alpha : float
+        Λ, ε, α (§5.3.1).
+    mu2_minus_k1 : float
+        δ = µ2 − k1 > 0.
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    ndarray
+        γ̇* = (H/U0) du/dy, shaped like ``y``.
     """
     y = np.asarray(y, dtype=float)
     ms, m2, I0 = rheology.mu_s, rheology.mu_2, rheology.I0
@@ -105,18 +147,36 @@ def couette_shear_rate(y: ArrayLike, lam: float, eps: float, alpha: float, mu2_m
 def couette_velocity_closed_form(y: ArrayLike, lam: float, eps: float, alpha: float,
                                  mu2_minus_k1: float,
                                  rheology: MuIRheology = GLASS_BEADS) -> NDArray[np.float64]:
-    """Single-zone velocity u*(y*) = ∫_0^y* γ̇* (5.6, re-derived), for a given δ = µ2 - k1 > 0.
+    """Single-zone velocity u*(y*) = ∫_0^y* γ̇* (5.6, re-derived), for a given δ = µ2 − k1 > 0.
 
     With p = P*, s = sqrt(p), a = sqrt(k1/µ2), s_b = sqrt(1 + εΛ) and c = Λ I0/α,
-    u*(y*) = (c/εΛ) ∫_{P*(y*)}^{1+εΛ} sqrt(p)(k1 - µs p)/(µ2 p - k1) dp. Splitting
-    k1 - µs p = κ + µs (1 + εΛ - p), κ = k1 - µs(1 + εΛ) >= 0, gives two positive integrals,
-    u*(y*) = c y* (κ J0 + µs J1), with B = 1/(s_b + s), r = 2aB/((s_b + a)(s - a)), x = εΛ y* r:
-      J0 = (2/µ2) (B + (a/2) r log(1+x)/x)
-      J1 = (2/µ2) εΛ y* [B²(2s_b + s)/3 + a² B²/(s - a) + (a/2) Q r² (log(1+x) - x)/x²],
-    Q = s_b² - a². Every term is positive or bounded by a factor 2, so the result is accurate to
-    a few ulps for any ε >= 0 (ε = 0 gives the linear profile), any δ > 0 and εΛ → 0. This is
-    the thesis's (5.6) (its log term is ln((s-a)/(s+a)), its constant k2 makes u*(0) = 0)
+    u*(y*) = (c/εΛ) ∫_{P*(y*)}^{1+εΛ} sqrt(p)(k1 − µs p)/(µ2 p − k1) dp. Splitting
+    k1 − µs p = κ + µs (1 + εΛ − p), κ = k1 − µs(1 + εΛ) ≥ 0, gives two positive integrals,
+    u*(y*) = c y* (κ J0 + µs J1), with B = 1/(s_b + s), r = 2aB/((s_b + a)(s − a)), x = εΛ y* r:
+
+        J0 = (2/µ2) (B + (a/2) r log(1+x)/x)
+        J1 = (2/µ2) εΛ y* [B²(2s_b + s)/3 + a² B²/(s − a) + (a/2) Q r² (log(1+x) − x)/x²],
+
+    Q = s_b² − a². Every term is positive or bounded by a factor 2, so the result is accurate to
+    a few ulps for any ε ≥ 0 (ε = 0 gives the linear profile), any δ > 0 and εΛ → 0. This is
+    the thesis's (5.6) (its log term is ln((s−a)/(s+a)), its constant k2 makes u*(0) = 0)
     rearranged; the extracted (5.6) is only legible up to signs.
+
+    Parameters
+    ----------
+    y : array_like
+        Height y* = y/H, in [0, 1].
+    lam, eps, alpha : float
+        Λ, ε, α (§5.3.1).
+    mu2_minus_k1 : float
+        δ = µ2 − k1 > 0.
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    ndarray
+        u* = u/U0, shaped like ``y``.
     """
     y = np.asarray(y, dtype=float)
     ms, m2, I0 = rheology.mu_s, rheology.mu_2, rheology.I0
@@ -167,10 +227,28 @@ def critical_lambda(eps: float, alpha: float, rheology: MuIRheology = GLASS_BEAD
 
     Solved in e = εΛ: u*(1) = 1 with k1 = µs(1 + e) reads e · T(e) = εα/I0, where T is the
     bracket of (5.6) at y* = 1; so εΛ_c depends on the product εα only, and for εα → 0
-    Λ_c → sqrt(2(µ2 - µs)/(µs I0)) sqrt(α/ε) ≈ 2.216 sqrt(α/ε) (see :func:`lambda_c_small_eps_alpha`).
-    e lies in (0, (µ2 - µs)/µs); the upper end of the bracket is approached through
-    δ = (µ2 - µs) 2^-k so that the divergence of u*(1) there is met without cancellation.
-    Returns ``inf`` at ε = 0 (no gravity: the whole gap always shears).
+    Λ_c → sqrt(2(µ2 − µs)/(µs I0)) sqrt(α/ε) ≈ 2.216 sqrt(α/ε) (see :func:`lambda_c_small_eps_alpha`).
+    e lies in (0, (µ2 − µs)/µs); the upper end of the bracket is approached through
+    δ = (µ2 − µs) 2^−k so that the divergence of u*(1) there is met without cancellation.
+
+    Parameters
+    ----------
+    eps : float
+        ε ≥ 0.
+    alpha : float
+        α > 0.
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    float
+        Λ_c; ``inf`` at ε = 0 (no gravity: the whole gap always shears).
+
+    Raises
+    ------
+    DomainError
+        For a negative ε or a non-positive α.
     """
     _check_groups(eps, alpha)
     if eps == 0.0:
@@ -194,27 +272,62 @@ def critical_lambda(eps: float, alpha: float, rheology: MuIRheology = GLASS_BEAD
 
 
 def lambda_c_small_eps_alpha(rheology: MuIRheology = GLASS_BEADS) -> float:
-    """Exact limit of Λ_c / sqrt(α/ε) as εα → 0: sqrt(2(µ2 - µs)/(µs I0)) (≈ 2.216 for glass beads).
+    """Exact limit of Λ_c/sqrt(α/ε) as εα → 0: sqrt(2(µ2 − µs)/(µs I0)) (≈ 2.216 for glass beads).
 
-    Expanding (5.6) at k1 = µs(1 + e) for e → 0 gives u*(1) = (Λ I0/α) µs e/(2(µ2 - µs)) + O(e²);
+    Expanding (5.6) at k1 = µs(1 + e) for e → 0 gives u*(1) = (Λ I0/α) µs e/(2(µ2 − µs)) + O(e²);
     this is the thesis's 2.2 (5.9). The simplified model (5.15) lacks the factor sqrt(2) because it
     assumes a linear profile, whereas at Λ_c the shear rate grows linearly from 0 at the bottom.
+
+    Parameters
+    ----------
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    float
+        The coefficient of sqrt(α/ε).
     """
     return math.sqrt(2.0 * rheology.delta_mu / (rheology.mu_s * rheology.I0))
 
 
 def lambda_c_power_law(eps: ArrayLike, alpha: ArrayLike,
                        coeff: float = THESIS_POWER_LAW_COEFF) -> NDArray[np.float64]:
-    """The thesis's approximate law Λ_c ≈ 2.2 sqrt(α/ε) (5.9); ``coeff`` may be changed."""
+    """The thesis's approximate law Λ_c ≈ 2.2 sqrt(α/ε) (5.9).
+
+    Parameters
+    ----------
+    eps, alpha : array_like
+        ε > 0 and α > 0 (broadcast together).
+    coeff : float
+        The coefficient (the thesis's 2.2 by default).
+
+    Returns
+    -------
+    ndarray
+        Λ_c by the law.
+    """
     return coeff * np.sqrt(np.asarray(alpha, dtype=float) / np.asarray(eps, dtype=float))
 
 
 def lambda_c_simplified(eps: ArrayLike, alpha: ArrayLike,
                         rheology: MuIRheology = GLASS_BEADS) -> NDArray[np.float64]:
-    """Positive root of the simplified model (5.14): Λ² + (α/I0) Λ - (µ2-µs)/(I0 µs) · α/ε = 0.
+    """Positive root of the simplified model (5.14): Λ² + (α/I0) Λ − (µ2−µs)/(I0 µs) · α/ε = 0.
 
-    Written as 2q / (b + sqrt(b² + 4q)) (b = α/I0, q = the constant term) to avoid the
+    Written as 2q/(b + sqrt(b² + 4q)) (b = α/I0, q = the constant term) to avoid the
     cancellation of the textbook form when b² ≫ q.
+
+    Parameters
+    ----------
+    eps, alpha : array_like
+        ε > 0 and α > 0 (broadcast together).
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    ndarray
+        Λ_c of the simplified model.
     """
     eps = np.asarray(eps, dtype=float)
     alpha = np.asarray(alpha, dtype=float)
@@ -225,7 +338,22 @@ def lambda_c_simplified(eps: ArrayLike, alpha: ArrayLike,
 
 def lambda_c_simplified_asymptote(eps: ArrayLike, alpha: ArrayLike,
                                   rheology: MuIRheology = GLASS_BEADS) -> NDArray[np.float64]:
-    """(5.15): sqrt((µ2-µs)/(µs I0)) sqrt(α/ε) ≈ 1.57 sqrt(α/ε), valid for αε ≪ 4 I0 (µ2-µs)/µs."""
+    """Asymptote (5.15) of the simplified model: sqrt((µ2−µs)/(µs I0)) sqrt(α/ε) ≈ 1.57 sqrt(α/ε).
+
+    Valid for αε ≪ 4 I0 (µ2−µs)/µs.
+
+    Parameters
+    ----------
+    eps, alpha : array_like
+        ε > 0 and α > 0 (broadcast together).
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    ndarray
+        Λ_c of the asymptote.
+    """
     coeff = math.sqrt(rheology.delta_mu / (rheology.mu_s * rheology.I0))
     return lambda_c_power_law(eps, alpha, coeff)
 
@@ -256,7 +384,18 @@ class LambdaCMap:
         return self.lambda_c > 1.0
 
     def valid(self, tolerance: float = 0.05) -> NDArray[np.bool_]:
-        """Where the law (5.9) is within ``tolerance`` (relative) of Λ_c and Λ_c > 1 (Fig. 5.5)."""
+        """Where the law (5.9) is within ``tolerance`` of Λ_c and Λ_c > 1 (Fig. 5.5).
+
+        Parameters
+        ----------
+        tolerance : float
+            Largest relative error of the law.
+
+        Returns
+        -------
+        ndarray of bool
+            On the grid.
+        """
         return (np.abs(self.relative_error) <= tolerance) & self.physical
 
 
@@ -264,7 +403,22 @@ def critical_lambda_map(n: int = 30,
                         log_inv_sqrt_eps: tuple[float, float] = ANNEX_C_LOG_INV_SQRT_EPS,
                         log_sqrt_alpha: tuple[float, float] = ANNEX_C_LOG_SQRT_ALPHA,
                         rheology: MuIRheology = GLASS_BEADS) -> LambdaCMap:
-    """Λ_c on an n × n grid in (log10 ε^-1/2, log10 α^1/2), as in Annex C (n = 30 there)."""
+    """Λ_c on an n × n grid in (log10 ε^−1/2, log10 α^1/2), as in Annex C (Fig. 5.5).
+
+    Parameters
+    ----------
+    n : int
+        Points per axis (30 in the thesis).
+    log_inv_sqrt_eps, log_sqrt_alpha : (float, float)
+        Ranges of log10 ε^−1/2 and log10 α^1/2 (Annex C's by default).
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    LambdaCMap
+        The grid, Λ_c on it and the law (5.9)'s relative error.
+    """
     require(n >= 2, "n", n, "[2, inf)")
     x = np.linspace(*log_inv_sqrt_eps, n)
     y = np.linspace(*log_sqrt_alpha, n)
@@ -322,25 +476,69 @@ class CouetteSolution:
         return np.where(flowing, local, 0.0), flowing
 
     def velocity(self, y: ArrayLike) -> NDArray[np.float64]:
-        """u*(y*) = u/U0, zero in the static layer."""
+        """u*(y*) = u/U0, zero in the static layer.
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         local, flowing = self._local(y)
         u = couette_velocity_closed_form(local, self._flowing_lam, self.eps, self.alpha,
                                          self.mu2_minus_k1, self.rheology)
         return np.where(flowing, u, 0.0)
 
     def shear_rate(self, y: ArrayLike) -> NDArray[np.float64]:
-        """γ̇*(y*) = du*/dy* (5.5), zero in the static layer."""
+        """γ̇*(y*) = du*/dy* (5.5), zero in the static layer.
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         local, flowing = self._local(y)
         rate = couette_shear_rate(local, self._flowing_lam, self.eps, self.alpha,
                                   self.mu2_minus_k1, self.rheology)
         return np.where(flowing, rate * (self.lam / self._flowing_lam), 0.0)
 
     def pressure(self, y: ArrayLike) -> NDArray[np.float64]:
-        """P*(y*) = 1 + εΛ(1 - y*) (hydrostatic, §5.3.1)."""
+        """P*(y*) = P/P0 = 1 + εΛ(1 − y*) (hydrostatic, §5.3.1).
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         return 1.0 + self.eps * self.lam * (1.0 - np.asarray(y, dtype=float))
 
     def inertial_number(self, y: ArrayLike) -> NDArray[np.float64]:
-        """I(y*) = α γ̇*/(Λ sqrt(P*)); zero in the static layer."""
+        """I(y*) = α γ̇*/(Λ sqrt(P*)) (4.2); zero in the static layer.
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         return self.alpha * self.shear_rate(y) / (self.lam * np.sqrt(self.pressure(y)))
 
 
@@ -375,8 +573,29 @@ def _solve_mu2_minus_k1(lam: float, eps: float, alpha: float, rheology: MuIRheol
 
 def solve_couette(lam: float, eps: float, alpha: float,
                   rheology: MuIRheology = GLASS_BEADS) -> CouetteSolution:
-    """Solve plane Couette for Λ > 0, ε >= 0, α > 0 (§5.3): k1 from the boundary conditions,
-    Λ_c, and the single- or two-zone profile. Raises :class:`DomainError` otherwise.
+    """Solve plane Couette with gravity (§5.3): k1 from the boundary conditions, Λ_c, and the single- or
+    two-zone profile (Annex B).
+
+    Parameters
+    ----------
+    lam : float
+        Λ = H/d > 0.
+    eps : float
+        ε = ρ g d/P0 ≥ 0.
+    alpha : float
+        α = U0/sqrt(P0/ρs) > 0.
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    CouetteSolution
+        k1, Λ_c, and u*(y*), γ̇*(y*), P*(y*), I(y*) as methods.
+
+    Raises
+    ------
+    DomainError
+        Outside these ranges.
     """
     _check_groups(eps, alpha, lam)
     lam_c = critical_lambda(eps, alpha, rheology)

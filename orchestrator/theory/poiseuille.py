@@ -57,9 +57,34 @@ class PoiseuilleGroups:
 
 
 def poiseuille_groups(H: float, d: float, K: float, P0: float, phi: float = 0.6) -> PoiseuilleGroups:
-    """Groups from gap H [m], grain diameter d [m], pressure gradient K = dP/dx < 0 [Pa/m],
-    pressure P0 [Pa]. The thesis's example (H = 0.1 m, d = 0.5 mm, P0 = 100 Pa, K = -100 Pa/m)
-    gives Λ = 200 and β = 0.316 (the thesis prints Λ = 20)."""
+    """Dimensionless groups of plane Poiseuille (§5.4.1): Λ = H/d and β = sqrt(−K H/P0).
+
+    The thesis's example (H = 0.1 m, d = 0.5 mm, P0 = 100 Pa, K = −100 Pa/m) gives Λ = 200 and
+    β = 0.316 (the thesis prints Λ = 20).
+
+    Parameters
+    ----------
+    H : float
+        Gap [m].
+    d : float
+        Grain diameter [m].
+    K : float
+        Pressure gradient dp/dx < 0 [Pa/m].
+    P0 : float
+        Pressure [Pa].
+    phi : float
+        Packing fraction φ.
+
+    Returns
+    -------
+    PoiseuilleGroups
+        Λ, β and φ.
+
+    Raises
+    ------
+    DomainError
+        For non-positive H, d, P0 or φ, or a non-negative K.
+    """
     for name, value in (("H", H), ("d", d), ("P0", P0), ("phi", phi)):
         require(value > 0, name, value, "(0, inf)")
     require(K < 0, "K", K, "(-inf, 0)", "the flow is driven by a pressure drop along x")
@@ -67,12 +92,34 @@ def poiseuille_groups(H: float, d: float, K: float, P0: float, phi: float = 0.6)
 
 
 def beta_asymptote_thesis(rheology: MuIRheology = GLASS_BEADS) -> float:
-    """β at which the thesis variant's Umax diverges: sqrt(2(µ2 - µs)) ≈ 0.7233 (Fig. 5.8)."""
+    """β at which the thesis variant's Umax diverges: sqrt(2(µ2 − µs)) ≈ 0.7233 (Fig. 5.8).
+
+    Parameters
+    ----------
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    float
+        The asymptote.
+    """
     return math.sqrt(2.0 * rheology.delta_mu)
 
 
 def beta_range_consistent(rheology: MuIRheology = GLASS_BEADS) -> tuple[float, float]:
-    """(sqrt(2µs), sqrt(2µ2)) ≈ (0.874, 1.134): the consistent variant flows strictly inside."""
+    """The β interval in which the consistent variant flows: (sqrt(2µs), sqrt(2µ2)) ≈ (0.874, 1.134).
+
+    Parameters
+    ----------
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    (float, float)
+        Below the first the whole gap is rigid; at the second the wall stress reaches µ2 P0.
+    """
     return math.sqrt(2.0 * rheology.mu_s), math.sqrt(2.0 * rheology.mu_2)
 
 
@@ -137,7 +184,18 @@ class PoiseuilleSolution:
         return np.minimum(y, 1.0 - y)
 
     def velocity(self, y: ArrayLike) -> NDArray[np.float64]:
-        """u*(y*) (5.19 re-derived; constant across the plug)."""
+        """u*(y*) = u/sqrt(−K H/ρs) (5.19 re-derived; constant across the plug).
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         yc = self.yield_position
         if yc == 0.0:
             return np.zeros_like(np.asarray(y, dtype=float))
@@ -153,7 +211,18 @@ class PoiseuilleSolution:
         return (self.lam * self.rheology.I0 * c / self.beta**3) * g
 
     def shear_rate(self, y: ArrayLike) -> NDArray[np.float64]:
-        """du*/dy* (5.17): positive on the lower half, negative on the upper, zero in the plug."""
+        """du*/dy* (5.17): positive on the lower half, negative on the upper, zero in the plug.
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         y = np.asarray(y, dtype=float)
         eta = self._lower(y)
         yc = self.yield_position
@@ -163,8 +232,19 @@ class PoiseuilleSolution:
         return np.where(y <= 0.5, magnitude, -magnitude)
 
     def shear_stress(self, y: ArrayLike) -> NDArray[np.float64]:
-        """τ*(y*) = τ/P0 implied by the variant: β²(1/2 - y*) (consistent) or ±(µs + β²|1/2 - y*|)
-        (thesis, with its jump of 2µs at the centre line)."""
+        """τ*(y*) = τ/P0 implied by the variant: β²(1/2 − y*) (consistent) or ±(µs + β²|1/2 − y*|)
+        (thesis, with its jump of 2µs at the centre line).
+
+        Parameters
+        ----------
+        y : array_like
+            Height y* = y/H, in [0, 1].
+
+        Returns
+        -------
+        ndarray
+            Shaped like ``y``.
+        """
         y = np.asarray(y, dtype=float)
         linear = self.beta**2 * (0.5 - y)
         if self.variant == "consistent":
@@ -174,30 +254,100 @@ class PoiseuilleSolution:
 
 def solve_poiseuille(beta: float, lam: float, variant: Variant = "consistent",
                      rheology: MuIRheology = GLASS_BEADS) -> PoiseuilleSolution:
-    """Validated Poiseuille solution: β in (0, sqrt(2(µ2-µs))) for ``thesis``, (0, sqrt(2µ2))
-    for ``consistent`` (no flow below sqrt(2µs)), Λ > 0; otherwise :class:`DomainError`."""
+    """Plane Poiseuille without gravity (§5.4), in the ``thesis`` (5.16–5.21) or ``consistent`` variant.
+
+    Parameters
+    ----------
+    beta : float
+        β = sqrt(−K H/P0): in (0, sqrt(2(µ2−µs))) for ``thesis``, (0, sqrt(2µ2)) for ``consistent``
+        (no flow below sqrt(2µs)).
+    lam : float
+        Λ = H/d > 0.
+    variant : {"consistent", "thesis"}
+        The consistent solution of the momentum balance, or the thesis's (which has a stress jump at
+        the centre line; docs/physics.md §4.2).
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    PoiseuilleSolution
+        Umax, plug half-width, and u*(y*), γ̇*(y*), τ*(y*) as methods.
+
+    Raises
+    ------
+    DomainError
+        Outside these ranges.
+    """
     _check(beta, lam, variant, rheology)
     return PoiseuilleSolution(beta=beta, lam=lam, variant=variant, rheology=rheology)
 
 
 def umax_small_beta(beta: ArrayLike, lam: float, rheology: MuIRheology = GLASS_BEADS) -> NDArray[np.float64]:
-    """Small-β limit of the thesis variant, Umax* ≈ β Λ I0 / (8(µ2 - µs)) (5.21).
+    """Small-β limit of the thesis variant, Umax* ≈ β Λ I0/(8(µ2 − µs)) (5.21).
 
     It is also the Newtonian Umax* for the viscosity η_newton of (5.28) (Fig. 5.8's straight line).
+
+    Parameters
+    ----------
+    beta : array_like
+        β > 0.
+    lam : float
+        Λ > 0.
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    ndarray
+        Umax* = Umax/sqrt(−K H/ρs), shaped like ``beta``.
     """
     return np.asarray(beta, dtype=float) * lam * rheology.I0 / (8.0 * rheology.delta_mu)
 
 
 def velocity_small_beta(y: ArrayLike, beta: float, lam: float,
                         rheology: MuIRheology = GLASS_BEADS) -> NDArray[np.float64]:
-    """Small-β parabola of the thesis variant, u* ≈ β Λ I0 (y* - y*²)/(2(µ2 - µs)) (5.20)."""
+    """Small-β parabola of the thesis variant, u* ≈ β Λ I0 (y* − y*²)/(2(µ2 − µs)) (5.20).
+
+    Parameters
+    ----------
+    y : array_like
+        Height y* = y/H, in [0, 1].
+    beta : float
+        β > 0.
+    lam : float
+        Λ > 0.
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    ndarray
+        u*, shaped like ``y``.
+    """
     y = np.asarray(y, dtype=float)
     return beta * lam * rheology.I0 * (y - y * y) / (2.0 * rheology.delta_mu)
 
 
 def newtonian_viscosity(d: float, P0: float, rho_s: float, rheology: MuIRheology = GLASS_BEADS) -> float:
-    """η_newton = d sqrt(P0 ρs)(µ2 - µs)/I0 [Pa s] (5.28), from d [m], P0 [Pa], ρs [kg/m³]:
-    the viscosity of the Newtonian fluid whose Poiseuille profile the thesis variant tends to as β → 0."""
+    """η_newton = d sqrt(P0 ρs)(µ2 − µs)/I0 (5.28): the Newtonian fluid the thesis variant tends to as β → 0.
+
+    Parameters
+    ----------
+    d : float
+        Grain diameter [m].
+    P0 : float
+        Pressure [Pa].
+    rho_s : float
+        Grain density [kg/m³].
+    rheology : MuIRheology
+        µ(I) parameters (glass beads by default).
+
+    Returns
+    -------
+    float
+        η_newton [Pa s].
+    """
     for name, value in (("d", d), ("P0", P0), ("rho_s", rho_s)):
         require(value > 0, name, value, "(0, inf)")
     return d * math.sqrt(P0 * rho_s) * rheology.delta_mu / rheology.I0

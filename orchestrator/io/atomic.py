@@ -26,7 +26,25 @@ FILE_MODE = 0o666 & ~_umask()
 
 
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
-    """Create ``path`` atomically, ``write`` receiving a binary file object."""
+    """Create ``path`` atomically: ``write`` fills a temporary file beside it, which is fsynced and renamed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create; missing parent folders are created.
+    write : callable
+        Receives the binary file object and writes the content.
+
+    Returns
+    -------
+    Path
+        ``path``, complete on disk.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot be written (the partial file is removed).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
@@ -44,12 +62,48 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically."""
+    """Write ``data`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create; missing parent folders are created.
+    data : bytes
+        The content.
+
+    Returns
+    -------
+    Path
+        ``path``, complete on disk.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot be written (the partial file is removed).
+    """
     return atomic_write(path, lambda handle: handle.write(data))
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write UTF-8 ``text`` to ``path`` atomically."""
+    """Write ``text`` to ``path`` atomically, UTF-8 encoded.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create; missing parent folders are created.
+    text : str
+        The content.
+
+    Returns
+    -------
+    Path
+        ``path``, complete on disk.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot be written (the partial file is removed).
+    """
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -64,10 +118,48 @@ def _json_default(value: Any) -> Any:
 
 
 def to_json(obj: Any) -> str:
-    """JSON text of ``obj`` (numpy scalars and arrays allowed); NaN is refused, not written."""
+    """Indented, key-sorted JSON text of ``obj``.
+
+    Parameters
+    ----------
+    obj : object
+        JSON data; numpy scalars and arrays and Paths are converted.
+
+    Returns
+    -------
+    str
+        The text, ending in a newline.
+
+    Raises
+    ------
+    ValueError
+        For NaN or infinity (refused rather than written as invalid JSON).
+    TypeError
+        For an object JSON cannot represent.
+    """
     return json.dumps(obj, indent=2, sort_keys=True, default=_json_default, allow_nan=False) + "\n"
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON atomically."""
+    """Write ``obj`` as indented JSON atomically (see :func:`to_json`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create; missing parent folders are created.
+    obj : object
+        JSON data.
+
+    Returns
+    -------
+    Path
+        ``path``, complete on disk.
+
+    Raises
+    ------
+    ValueError, TypeError
+        As :func:`to_json`; nothing is written then.
+    OSError
+        If the folder cannot be written.
+    """
     return atomic_write_text(path, to_json(obj))

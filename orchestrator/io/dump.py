@@ -43,14 +43,36 @@ class Snapshot:
         return int(self.data.shape[0])
 
     def column(self, name: str) -> NDArray[np.float64]:
-        """One column as a 1-D view."""
+        """One column as a 1-D view.
+
+        Parameters
+        ----------
+        name : str
+            A dump column (``x``, ``vz``, ``radius`` …).
+
+        Returns
+        -------
+        ndarray
+            Its values, one per atom (SI units).
+
+        Raises
+        ------
+        KeyError
+            If the dump has no such column (the message lists those it has).
+        """
         try:
             return self.data[:, self.columns.index(name)]
         except ValueError:
             raise KeyError(f"column {name!r} not in this dump (has: {', '.join(self.columns)})") from None
 
     def frame(self) -> pd.DataFrame:
-        """The snapshot as a DataFrame (``id``/``type`` as integers)."""
+        """The snapshot as a DataFrame.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per atom; ``id`` and ``type`` as integers.
+        """
         frame = pd.DataFrame(self.data, columns=list(self.columns))
         for name in ("id", "type"):
             if name in frame:
@@ -158,11 +180,32 @@ def _parse_snapshot(buf: bytearray, pos: int, path: Path) -> Optional[tuple[Snap
 
 def iter_dump(path: str | Path, columns: Optional[Sequence[str]] = None,
               writer_done: Optional[threading.Event] = None) -> Iterator[Snapshot]:
-    """Yield the snapshots of ``path`` one by one; ``columns`` keeps only those columns.
+    """Yield the snapshots of a ``dump custom`` file one by one.
 
     With ``writer_done``, the dump is one a running solver is writing: snapshots are yielded as
     soon as they are complete, and the iteration ends once the event is set and the file is read
     to its end. Memory holds one snapshot and one chunk, whatever the file's length.
+
+    Parameters
+    ----------
+    path : str or Path
+        The dump (plain or ``.gz``).
+    columns : sequence of str, optional
+        Keep only these columns, in this order.
+    writer_done : threading.Event, optional
+        Set when the solver has stopped writing.
+
+    Yields
+    ------
+    Snapshot
+        Complete snapshots only; a truncated last one (a killed run) ends the iteration.
+
+    Raises
+    ------
+    KeyError
+        If a requested column is not in the dump.
+    ValueError
+        If a snapshot's number of values does not match its atoms × columns.
     """
     path = Path(path)
     buf, pos = bytearray(), 0
@@ -187,8 +230,28 @@ def _select(snap: Snapshot, columns: Sequence[str], path: Path) -> Snapshot:
 
 
 def snapshot_to_vtk(snapshot: Snapshot, path: str | Path) -> Path:
-    """Write the particles of ``snapshot`` as a VTK PolyData file (``.vtp``) for ParaView:
-    points at (x, y, z), every other column as a point array (``radius`` for glyph scaling)."""
+    """Write the particles of ``snapshot`` as a VTK PolyData file (``.vtp``) for ParaView, atomically.
+
+    Points at (x, y, z); every other column as a point array (``radius`` for glyph scaling), and
+    ``velocity`` as a vector when vx, vy, vz are present.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+        It must have the columns x, y, z.
+    path : str or Path
+        The ``.vtp`` file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    KeyError
+        If x, y or z is missing.
+    """
     import pyvista  # optional: only this function needs it
 
     points = np.column_stack([snapshot.column(c) for c in ("x", "y", "z")])

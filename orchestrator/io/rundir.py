@@ -33,7 +33,13 @@ STATUS_FAILED = "failed"
 
 
 def utc_now() -> str:
-    """ISO-8601 time stamp in UTC, to the second."""
+    """The current time in UTC, ISO 8601, to the second.
+
+    Returns
+    -------
+    str
+        E.g. ``2026-12-12T05:30:00+00:00``.
+    """
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
 
 
@@ -55,7 +61,18 @@ class RunDirectory:
         return self.path / "metrics.json"
 
     def subdir(self, name: str) -> Path:
-        """``tables``, ``figures``, ``logs`` or ``work``, created on first use."""
+        """A subfolder of the run, created on first use.
+
+        Parameters
+        ----------
+        name : str
+            ``tables``, ``figures``, ``logs`` or ``work``.
+
+        Returns
+        -------
+        Path
+            The folder.
+        """
         folder = self.path / name
         folder.mkdir(parents=True, exist_ok=True)
         return folder
@@ -78,22 +95,91 @@ class RunDirectory:
 
     # writes --------------------------------------------------------------------------------
     def write_scene(self) -> Path:
+        """Write the normalised scene (defaults filled in) as ``scene.toml``.
+
+        Returns
+        -------
+        Path
+            The file.
+        """
         return atomic_write_text(self.path / "scene.toml", scene_to_toml(self.scene))
 
     def write_manifest(self, manifest: dict[str, Any]) -> Path:
+        """Write ``manifest.json`` (versions, host, times, status, error).
+
+        Parameters
+        ----------
+        manifest : dict
+            JSON data.
+
+        Returns
+        -------
+        Path
+            The file.
+
+        Raises
+        ------
+        ValueError
+            For NaN in the manifest (see :func:`~orchestrator.io.atomic.to_json`).
+        """
         return atomic_write_json(self.manifest_path, manifest)
 
     def write_metrics(self, metrics: dict[str, Any]) -> Path:
+        """Write ``metrics.json``, the run's summary numbers.
+
+        Parameters
+        ----------
+        metrics : dict
+            JSON data.
+
+        Returns
+        -------
+        Path
+            The file.
+
+        Raises
+        ------
+        ValueError
+            For NaN in the metrics (see :func:`~orchestrator.io.atomic.to_json`).
+        """
         return atomic_write_json(self.metrics_path, metrics)
 
     def write_table(self, name: str, frame: "pd.DataFrame", folder: Optional[str] = "tables") -> Path:
-        """Write ``frame`` as ``<folder>/<name>.csv`` (full float precision)."""
+        """Write ``frame`` as ``<folder>/<name>.csv`` with full float precision.
+
+        Parameters
+        ----------
+        name : str
+            File name without ``.csv``.
+        frame : pandas.DataFrame
+            The table (SI units; say them in the column names).
+        folder : str, optional
+            Subfolder (``tables`` by default); None writes into the run folder itself.
+
+        Returns
+        -------
+        Path
+            The file.
+        """
         target = (self.subdir(folder) if folder else self.path) / f"{name}.csv"
         text = frame.to_csv(index=False, float_format="%.17g")
         return atomic_write_text(target, text)
 
     def save_figure(self, name: str, figure: Any) -> Path:
-        """Save a matplotlib figure as ``figures/<name>.png``."""
+        """Save a matplotlib figure as ``figures/<name>.png`` and close it.
+
+        Parameters
+        ----------
+        name : str
+            File name without ``.png``.
+        figure : matplotlib.figure.Figure
+            The figure.
+
+        Returns
+        -------
+        Path
+            The file.
+        """
         import matplotlib.pyplot as plt
 
         target = self.figures / f"{name}.png"
@@ -103,18 +189,38 @@ class RunDirectory:
 
     # reads ---------------------------------------------------------------------------------
     def read_manifest(self) -> Optional[dict[str, Any]]:
+        """The run's manifest.
+
+        Returns
+        -------
+        dict or None
+            None when there is none (or it is not JSON).
+        """
         try:
             return json.loads(self.manifest_path.read_text())
         except (FileNotFoundError, json.JSONDecodeError):
             return None
 
     def read_metrics(self) -> Optional[dict[str, Any]]:
+        """The run's metrics.
+
+        Returns
+        -------
+        dict or None
+            None when there are none (or they are not JSON).
+        """
         try:
             return json.loads(self.metrics_path.read_text())
         except (FileNotFoundError, json.JSONDecodeError):
             return None
 
     def is_complete(self) -> bool:
-        """A finished, successful run whose metrics are on disk."""
+        """Whether the run finished successfully and its metrics are on disk.
+
+        Returns
+        -------
+        bool
+            True for a manifest with status ``ok`` and a readable ``metrics.json``.
+        """
         manifest = self.read_manifest()
         return bool(manifest and manifest.get("status") == STATUS_OK and self.read_metrics() is not None)

@@ -24,7 +24,18 @@ from orchestrator.theory.rheology import MuIRheology
 
 
 def mu_i_rheology(scene: Scene) -> MuIRheology:
-    """The scene's µ(I) parameters as the theory library's type."""
+    """The scene's µ(I) parameters (eq. 4.4) as the theory library's type.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+
+    Returns
+    -------
+    MuIRheology
+        µs, µ2, I0.
+    """
     r = scene.rheology
     return MuIRheology(mu_s=r.mu_s, mu_2=r.mu_2, I0=r.I0)
 
@@ -32,7 +43,23 @@ def mu_i_rheology(scene: Scene) -> MuIRheology:
 def channel_groups(scene: Scene) -> dict[str, float]:
     """Λ, ε, α (Couette, §5.3.1) or Λ, β (Poiseuille, §5.4.1) of a channel scene.
 
-    ε uses g only when the scene has gravity; the bulk density is φ ρ_s.
+    ε uses g only when the scene has gravity; the bulk density is φ ρs.
+
+    Parameters
+    ----------
+    scene : Scene
+        A channel scene.
+
+    Returns
+    -------
+    dict of str to float
+        ``lambda``, ``phi`` and ``eps``/``alpha`` (Couette) or ``beta`` (Poiseuille); the inlet
+        channel has ``lambda`` and ``phi`` only. All dimensionless.
+
+    Raises
+    ------
+    TypeError
+        For a scene without a channel geometry.
     """
     geo = scene.geometry
     if not isinstance(geo, ChannelGeometry):
@@ -88,8 +115,25 @@ class DemContact:
 
 
 def characteristic_velocity(scene: Scene) -> float:
-    """Fastest impact expected [m/s]: the collision's impact speed, or free fall over the silo
-    height sqrt(2 g L_z) (it sets the Hertz t_c, which shrinks as v^(-1/5))."""
+    """Fastest impact expected: the collision's speed, or free fall over the silo height sqrt(2 g L_z).
+
+    It sets the Hertz t_c, which shrinks as v^(−1/5).
+
+    Parameters
+    ----------
+    scene : Scene
+        A silo or collision scene.
+
+    Returns
+    -------
+    float
+        The speed [m/s].
+
+    Raises
+    ------
+    TypeError
+        For a channel scene.
+    """
     geo = scene.geometry
     if isinstance(geo, CollisionGeometry):
         return geo.impact_velocity
@@ -112,12 +156,27 @@ def _pair(scene: Scene, reduced_mass: float, reduced_radius: float, velocity: fl
 
 
 def dem_contact(scene: Scene) -> DemContact:
-    """Contact parameters of both pair types and the time step (thesis §2.4).
+    """Contact parameters of both pair types and the time step (thesis §2.4, eqs. 2.7–2.8).
 
     One e_n for every contact. With ``contact_time`` both pairs get that t_c (so k_n,gw = 2 k_n,gg,
     since m_gw = m and m_gg = m/2); with ``stiffness`` both get that k_n (t_c differs by √2).
-    dt = numerics.time_step if given (an expert override, not checked against t_c), else
-    time_step_fraction × the shorter t_c.
+    dt = numerics.time_step if given, else time_step_fraction × the shorter t_c; either is checked
+    against the Verlet limit when the scene is validated (docs/physics.md §1.4).
+
+    Parameters
+    ----------
+    scene : Scene
+        A silo or collision scene.
+
+    Returns
+    -------
+    DemContact
+        Grain mass [kg], both :class:`PairContact` (k_n [N/m], γ_n [1/s] …), dt [s].
+
+    Raises
+    ------
+    TypeError
+        For a channel scene.
     """
     mat = scene.material
     m = particle_mass(mat.diameter, mat.density)
@@ -130,7 +189,18 @@ def dem_contact(scene: Scene) -> DemContact:
 
 
 def derived_summary(scene: Scene) -> dict[str, Any]:
-    """Everything derived, for deck comments, `grainflow run` output and reports."""
+    """Everything derived, for deck comments, `grainflow validate` output and reports.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+
+    Returns
+    -------
+    dict
+        :func:`channel_groups` for channels, :meth:`DemContact.to_dict` otherwise.
+    """
     if isinstance(scene.geometry, ChannelGeometry):
         return channel_groups(scene)
     return dem_contact(scene).to_dict()

@@ -94,7 +94,22 @@ EFFECT_NEEDS: dict[Effect, frozenset[Effect]] = {
 
 
 def rule_violations(geometry_kind: str, effects: set[Effect], outputs: set[Output]) -> list[str]:
-    """Messages for every effect/output combination the scene cannot have (empty if fine)."""
+    """Every effect/output combination the scene cannot have.
+
+    Parameters
+    ----------
+    geometry_kind : str
+        ``silo``, ``collision`` or ``channel``.
+    effects : set of Effect
+        What the scene simulates.
+    outputs : set of Output
+        What it asks for.
+
+    Returns
+    -------
+    list of str
+        One message per problem, each starting with ``effects:`` or ``outputs:``; empty if fine.
+    """
     problems: list[str] = []
     allowed = GEOMETRY_EFFECTS[geometry_kind]
     for effect in sorted(effects - allowed, key=lambda e: e.value):

@@ -64,12 +64,50 @@ def read_toml(path: str | Path, what: str = "scene") -> dict[str, Any]:
 
 
 def load_scene(path: str | Path, overrides: Iterable[str] = ()) -> Scene:
-    """Read and validate the scene at ``path``, applying ``key.path=value`` overrides."""
+    """Read and validate the scene at ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The scene's TOML file.
+    overrides : iterable of str
+        ``dotted.key=value`` settings applied first (values parsed as TOML literals).
+
+    Returns
+    -------
+    Scene
+        The validated scene.
+
+    Raises
+    ------
+    InputError
+        For an unreadable file (see :func:`read_toml`), a malformed override or any invalid field,
+        every problem on its own line naming the field path, the value and the allowed range.
+    """
     return scene_from_dict(apply_overrides(read_toml(path), overrides), source=str(path))
 
 
 def scene_from_dict(raw: Mapping[str, Any], source: str = "<scene>") -> Scene:
-    """Validate a plain dict (as parsed from TOML) into a :class:`Scene`."""
+    """Validate a plain dict (as parsed from TOML) into a :class:`Scene`.
+
+    Parameters
+    ----------
+    raw : mapping
+        The scene's tables.
+    source : str
+        Where it came from, for the message.
+
+    Returns
+    -------
+    Scene
+        The validated scene.
+
+    Raises
+    ------
+    InputError
+        Listing every problem, one per line, each naming the field path, the value and the allowed
+        range.
+    """
     try:
         return Scene.model_validate(dict(raw))
     except ValidationError as exc:
@@ -78,7 +116,26 @@ def scene_from_dict(raw: Mapping[str, Any], source: str = "<scene>") -> Scene:
 
 
 def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
-    """Return a copy of ``raw`` with each ``dotted.key=value`` set (value parsed as TOML)."""
+    """A copy of ``raw`` with each ``dotted.key=value`` set.
+
+    Parameters
+    ----------
+    raw : mapping
+        The scene's tables (not modified).
+    overrides : iterable of str
+        Settings such as ``material.friction=0.3`` or ``effects=['gravity']``; a value that is no
+        TOML literal is taken as a bare string.
+
+    Returns
+    -------
+    dict
+        The new tables.
+
+    Raises
+    ------
+    InputError
+        For a setting without ``=`` or a key, or one that descends into a value.
+    """
     result = copy.deepcopy(dict(raw))
     for item in overrides:
         key, sep, text = item.partition("=")
@@ -89,7 +146,22 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[st
 
 
 def set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:
-    """Set ``raw[a][b][c] = value`` for ``key = "a.b.c"``, creating sections as needed."""
+    """Set ``raw[a][b][c] = value`` for ``key = "a.b.c"``, creating tables as needed.
+
+    Parameters
+    ----------
+    raw : dict
+        Modified in place.
+    key : str
+        Dotted path.
+    value : object
+        Copied in.
+
+    Raises
+    ------
+    InputError
+        If a part of the path is a value, not a table.
+    """
     node = raw
     parts = key.split(".")
     for part in parts[:-1]:
@@ -146,23 +218,67 @@ def _allowed_keys(loc: list[str], raw: Mapping[str, Any]) -> list[str]:
 
 # --------------------------------------------------------------------------- normal form, hash
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
-    """The scene as plain data with every default filled in (None values dropped)."""
+    """The scene as plain data with every default filled in (None values dropped).
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+
+    Returns
+    -------
+    dict
+        JSON/TOML-ready tables.
+    """
     return _drop_none(scene.model_dump(mode="json"))
 
 
 def scene_to_toml(scene: Scene) -> str:
-    """The normalised scene: the same content always gives the same text."""
+    """The normalised scene: the same content always gives the same text.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+
+    Returns
+    -------
+    str
+        TOML.
+    """
     return tomli_w.dumps(scene_to_dict(scene))
 
 
 def scene_hash(scene: Scene) -> str:
-    """Content hash of the validated scene (defaults included), ``HASH_LENGTH`` hex digits."""
+    """Content hash of the validated scene, defaults included.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+
+    Returns
+    -------
+    str
+        ``HASH_LENGTH`` hex digits of the SHA-256 of its canonical JSON.
+    """
     canonical = json.dumps(scene_to_dict(scene), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()[:HASH_LENGTH]
 
 
 def run_directory_name(scene: Scene) -> str:
-    """``<name>-<hash>``: the same scene always maps to the same directory."""
+    """``<name>-<hash>``: the same scene always maps to the same directory.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+
+    Returns
+    -------
+    str
+        The folder name.
+    """
     return f"{scene.name}-{scene_hash(scene)}"
 
 

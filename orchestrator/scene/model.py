@@ -76,7 +76,18 @@ def _bounded(
 
 
 def bounded_integer(lo: int, hi: int):
-    """An integer type in [lo, hi]: TOML integers only (no booleans, floats or strings)."""
+    """An integer field type in [lo, hi]: TOML integers only (no booleans, floats or strings).
+
+    Parameters
+    ----------
+    lo, hi : int
+        The bounds, included.
+
+    Returns
+    -------
+    type
+        An ``Annotated[int, ...]`` whose errors state the whole range.
+    """
     interval = f"[{lo}, {hi}]"
 
     def check(value: Any) -> int:
@@ -370,11 +381,41 @@ class Scene(_Strict):
         return self
 
     def has(self, effect: Effect | str) -> bool:
-        """Whether the scene simulates ``effect``."""
+        """Whether the scene simulates ``effect``.
+
+        Parameters
+        ----------
+        effect : Effect or str
+            E.g. ``"gravity"``.
+
+        Returns
+        -------
+        bool
+
+        Raises
+        ------
+        ValueError
+            For a name that is no effect.
+        """
         return Effect(effect) in self.effects
 
     def wants(self, output: Output | str) -> bool:
-        """Whether the scene asks for ``output``."""
+        """Whether the scene asks for ``output``.
+
+        Parameters
+        ----------
+        output : Output or str
+            E.g. ``"flow_rate"``.
+
+        Returns
+        -------
+        bool
+
+        Raises
+        ------
+        ValueError
+            For a name that is no output.
+        """
         return Output(output) in self.outputs
 
 
@@ -482,12 +523,24 @@ def _channel_problems(geo: ChannelGeometry, scene: Scene) -> list[str]:
 
 
 def geometry_models() -> dict[str, type[BaseModel]]:
-    """Geometry kind → model class."""
+    """Geometry kind → model class.
+
+    Returns
+    -------
+    dict of str to type
+        ``silo``, ``collision``, ``channel``.
+    """
     return {"silo": SiloGeometry, "collision": CollisionGeometry, "channel": ChannelGeometry}
 
 
 def section_models() -> dict[str, Any]:
-    """Top-level section name → model class (geometry resolved by kind separately)."""
+    """Top-level section name → model class (the geometry is resolved by its kind separately).
+
+    Returns
+    -------
+    dict of str to type
+        ``material``, ``rheology``, ``numerics``, ``regularisation``.
+    """
     return {
         "material": Material,
         "rheology": Rheology,

@@ -71,7 +71,13 @@ def _metadata(info: Any) -> list[Any]:
 
 
 def scene_reference_markdown() -> str:
-    """Markdown tables of every scene field (type, default, meaning) and the effects/outputs rules."""
+    """Markdown tables of every scene field (default, allowed values, meaning) and the effects/outputs rules.
+
+    Returns
+    -------
+    str
+        The content of docs/scenes.md.
+    """
     lines = [
         "# Scene reference",
         "",

@@ -37,7 +37,25 @@ def _usable(scenes: list[Scene], rows: list[dict[str, Any]]) -> list[tuple[Scene
 
 
 def fit_study(law: str, scenes: list[Scene], rows: list[dict[str, Any]], folder: Path) -> dict[str, Any]:
-    """Fit ``law`` to the study's runs; returns a JSON-ready summary (or the reason it could not)."""
+    """Fit ``law`` to the study's successful silo runs and draw the fit.
+
+    Parameters
+    ----------
+    law : {"beverloo", "janssen", "linear_q_phi"}
+        Beverloo's Q(D) (3.16), Janssen's Q(H) (Fig. 3.7), or Q linear in the orifice packing.
+    scenes : list of Scene
+        The study's scenes.
+    rows : list of dict
+        Their rows (flow rate [grains/s] and its 95 % interval as weights).
+    folder : Path
+        Where the figure goes.
+
+    Returns
+    -------
+    dict
+        JSON-ready: the fitted parameters with their errors, or ``error`` with the reason (fewer
+        than 3 usable runs).
+    """
     pairs = _usable(scenes, rows)
     if len(pairs) < 3:
         return {"law": law, "error": f"needs at least 3 successful silo runs with {Q_KEY}, got {len(pairs)}"}

@@ -58,13 +58,46 @@ class StudyResult:
 
 
 def study_directory(study: Study, scenes: Iterable[Scene], results_root: Path) -> Path:
-    """``<root>/studies/<name>-<hash of the run hashes>``: same runs → same folder."""
+    """The study's folder: ``<root>/studies/<name>-<hash of the run hashes>``; same runs, same folder.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    scenes : iterable of Scene
+        Its validated scenes.
+    results_root : Path
+        The results store.
+
+    Returns
+    -------
+    Path
+        The folder (not created).
+    """
     digest = hashlib.sha256("".join(scene_hash(s) for s in scenes).encode()).hexdigest()[:12]
     return Path(results_root) / "studies" / f"{study.name}-{digest}"
 
 
 def run_one(scene: Scene, results_root: str, np: int, point: dict[str, Any]) -> dict[str, Any]:
-    """Execute one scene and return its row (never raises for a solver failure)."""
+    """Execute one scene of a study and return its row.
+
+    Parameters
+    ----------
+    scene : Scene
+        The run's scene.
+    results_root : str
+        The results store.
+    np : int
+        MPI ranks.
+    point : dict
+        The run's swept values, copied into the row.
+
+    Returns
+    -------
+    dict
+        The point, the metrics, ``status``, ``run_dir`` and ``cached``; a failed run has status
+        ``failed`` and the first line of its error (a solver failure never raises here).
+    """
     row: dict[str, Any] = {**point}
     try:
         result = execute(scene, results_root, RunOptions(np=np))
@@ -82,7 +115,24 @@ def run_study(
     results_root: str | Path = "results",
     progress: Optional[StudyProgress] = None,
 ) -> StudyResult:
-    """Run every scene of ``study``; keep going past failures; write the study folder."""
+    """Run every scene of ``study``, past failures, and write the study folder after each run.
+
+    Parameters
+    ----------
+    study : Study
+        The study (executor and fit).
+    scenes : list of Scene
+        Its validated scenes, in the order of :meth:`Study.points`.
+    results_root : str or Path
+        The results store; complete runs already there are reused.
+    progress : callable, optional
+        Called after each run with (runs done, runs in all, the finished row).
+
+    Returns
+    -------
+    StudyResult
+        The folder, one row per run and the fit.
+    """
     root = Path(results_root)
     result = StudyResult(study_directory(study, scenes, root))
     result.path.mkdir(parents=True, exist_ok=True)

@@ -62,47 +62,33 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically.
+    """Write ``data`` to ``path`` atomically (:func:`atomic_write` with one write).
 
     Parameters
     ----------
-    path : str or Path
-        The file to create; missing parent folders are created.
-    data : bytes
-        The content.
+    path, data : str or Path, bytes
+        The file and its whole content.
 
     Returns
     -------
     Path
-        ``path``, complete on disk.
-
-    Raises
-    ------
-    OSError
-        If the folder cannot be written (the partial file is removed).
+        ``path``; what :func:`atomic_write` guarantees and raises holds.
     """
     return atomic_write(path, lambda handle: handle.write(data))
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically, UTF-8 encoded.
+    """Write ``text`` to ``path`` atomically, UTF-8 encoded (see :func:`atomic_write_bytes`).
 
     Parameters
     ----------
-    path : str or Path
-        The file to create; missing parent folders are created.
-    text : str
-        The content.
+    path, text : str or Path, str
+        The file and its whole text.
 
     Returns
     -------
     Path
-        ``path``, complete on disk.
-
-    Raises
-    ------
-    OSError
-        If the folder cannot be written (the partial file is removed).
+        ``path``.
     """
     return atomic_write_bytes(path, text.encode("utf-8"))
 
@@ -141,25 +127,21 @@ def to_json(obj: Any) -> str:
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON atomically (see :func:`to_json`).
+    """Write ``obj`` as indented JSON atomically.
 
     Parameters
     ----------
-    path : str or Path
-        The file to create; missing parent folders are created.
-    obj : object
-        JSON data.
+    path, obj : str or Path, object
+        The file and the data :func:`to_json` turns into text.
 
     Returns
     -------
     Path
-        ``path``, complete on disk.
+        ``path``.
 
     Raises
     ------
     ValueError, TypeError
         As :func:`to_json`; nothing is written then.
-    OSError
-        If the folder cannot be written.
     """
     return atomic_write_text(path, to_json(obj))

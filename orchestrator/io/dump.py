@@ -245,7 +245,7 @@ def snapshot_to_vtk(snapshot: Snapshot, path: str | Path) -> Path:
     Returns
     -------
     Path
-        ``path``.
+        ``path``, written beside as ``.part`` and renamed.
 
     Raises
     ------

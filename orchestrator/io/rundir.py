@@ -110,37 +110,33 @@ class RunDirectory:
         Parameters
         ----------
         manifest : dict
-            JSON data.
+            What :meth:`read_manifest` gives back; numpy values allowed, NaN refused
+            (:func:`~orchestrator.io.atomic.to_json`).
 
         Returns
         -------
         Path
-            The file.
-
-        Raises
-        ------
-        ValueError
-            For NaN in the manifest (see :func:`~orchestrator.io.atomic.to_json`).
+            ``manifest.json`` of the run.
         """
         return atomic_write_json(self.manifest_path, manifest)
 
     def write_metrics(self, metrics: dict[str, Any]) -> Path:
-        """Write ``metrics.json``, the run's summary numbers.
+        """Write ``metrics.json``, the run's summary numbers (after which :meth:`is_complete` may hold).
 
         Parameters
         ----------
         metrics : dict
-            JSON data.
+            Name → number, string or list, as the engine returned them.
 
         Returns
         -------
         Path
-            The file.
+            ``metrics.json`` of the run.
 
         Raises
         ------
         ValueError
-            For NaN in the metrics (see :func:`~orchestrator.io.atomic.to_json`).
+            For a NaN metric (refused by :func:`~orchestrator.io.atomic.to_json`, not written).
         """
         return atomic_write_json(self.metrics_path, metrics)
 

@@ -29,7 +29,7 @@ def mu_i_rheology(scene: Scene) -> MuIRheology:
     Parameters
     ----------
     scene : Scene
-        A validated scene.
+        Any scene (its ``[rheology]`` has defaults).
 
     Returns
     -------
@@ -115,7 +115,7 @@ class DemContact:
 
 
 def characteristic_velocity(scene: Scene) -> float:
-    """Fastest impact expected: the collision's speed, or free fall over the silo height sqrt(2 g L_z).
+    """Fastest impact expected: the collision's impact speed, or free fall over the silo height sqrt(2 g L_z).
 
     It sets the Hertz t_c, which shrinks as v^(−1/5).
 
@@ -166,7 +166,7 @@ def dem_contact(scene: Scene) -> DemContact:
     Parameters
     ----------
     scene : Scene
-        A silo or collision scene.
+        A silo or collision scene whose contact law validated (t_c or k_n given, or Hertz's E).
 
     Returns
     -------
@@ -194,7 +194,7 @@ def derived_summary(scene: Scene) -> dict[str, Any]:
     Parameters
     ----------
     scene : Scene
-        A validated scene.
+        A channel, silo or collision scene.
 
     Returns
     -------

@@ -76,7 +76,7 @@ def load_scene(path: str | Path, overrides: Iterable[str] = ()) -> Scene:
     Returns
     -------
     Scene
-        The validated scene.
+        The file's scene with the overrides applied, defaults filled in.
 
     Raises
     ------
@@ -100,7 +100,7 @@ def scene_from_dict(raw: Mapping[str, Any], source: str = "<scene>") -> Scene:
     Returns
     -------
     Scene
-        The validated scene.
+        ``raw`` validated, frozen.
 
     Raises
     ------
@@ -223,7 +223,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
     Parameters
     ----------
     scene : Scene
-        A validated scene.
+        The scene to serialise.
 
     Returns
     -------
@@ -239,7 +239,7 @@ def scene_to_toml(scene: Scene) -> str:
     Parameters
     ----------
     scene : Scene
-        A validated scene.
+        The scene to write (as ``scene.toml`` of its run).
 
     Returns
     -------
@@ -255,7 +255,7 @@ def scene_hash(scene: Scene) -> str:
     Parameters
     ----------
     scene : Scene
-        A validated scene.
+        The scene to identify.
 
     Returns
     -------
@@ -272,7 +272,7 @@ def run_directory_name(scene: Scene) -> str:
     Parameters
     ----------
     scene : Scene
-        A validated scene.
+        The scene whose results folder is named.
 
     Returns
     -------

@@ -400,21 +400,17 @@ class Scene(_Strict):
         return Effect(effect) in self.effects
 
     def wants(self, output: Output | str) -> bool:
-        """Whether the scene asks for ``output``.
+        """Whether the scene asks for ``output`` (the counterpart of :meth:`has`).
 
         Parameters
         ----------
         output : Output or str
-            E.g. ``"flow_rate"``.
+            E.g. ``"flow_rate"``; another name raises ValueError.
 
         Returns
         -------
         bool
-
-        Raises
-        ------
-        ValueError
-            For a name that is no output.
+            True if ``output`` is in ``outputs``.
         """
         return Output(output) in self.outputs
 

@@ -53,8 +53,8 @@ def fit_study(law: str, scenes: list[Scene], rows: list[dict[str, Any]], folder:
     Returns
     -------
     dict
-        JSON-ready: the fitted parameters with their errors, or ``error`` with the reason (fewer
-        than 3 usable runs).
+        JSON-ready: the fitted parameters with errors, or ``error`` with the reason (fewer than 3
+        usable runs, a fit that failed).
     """
     pairs = _usable(scenes, rows)
     if len(pairs) < 3:

@@ -155,10 +155,8 @@ def collision_time_from_stiffness(m_eff: float, e_n: float, kn: float) -> float:
 
     Parameters
     ----------
-    m_eff : float
-        Reduced mass m_ij [kg], > 0.
-    e_n : float
-        Normal coefficient of restitution, in (0, 1].
+    m_eff, e_n : float
+        Reduced mass m_ij [kg] > 0 and restitution in (0, 1], as for :func:`normal_stiffness_damping`.
     kn : float
         Normal stiffness k_n [N/m], > 0.
 
@@ -205,7 +203,7 @@ def hertz_collision_time(m_eff: float, r_eff: float, youngs_modulus: float, pois
     Returns
     -------
     float
-        t_c [s].
+        The Hertz t_c [s] at that speed.
 
     Raises
     ------

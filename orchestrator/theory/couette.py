@@ -164,19 +164,13 @@ def couette_velocity_closed_form(y: ArrayLike, lam: float, eps: float, alpha: fl
 
     Parameters
     ----------
-    y : array_like
-        Height y* = y/H, in [0, 1].
-    lam, eps, alpha : float
-        Λ, ε, α (§5.3.1).
-    mu2_minus_k1 : float
-        δ = µ2 − k1 > 0.
-    rheology : MuIRheology
-        µ(I) parameters (glass beads by default).
+    y, lam, eps, alpha, mu2_minus_k1, rheology
+        As for :func:`couette_shear_rate`.
 
     Returns
     -------
     ndarray
-        u* = u/U0, shaped like ``y``.
+        u* = u/U0 from 0 at the bottom, shaped like ``y``.
     """
     y = np.asarray(y, dtype=float)
     ms, m2, I0 = rheology.mu_s, rheology.mu_2, rheology.I0
@@ -281,7 +275,7 @@ def lambda_c_small_eps_alpha(rheology: MuIRheology = GLASS_BEADS) -> float:
     Parameters
     ----------
     rheology : MuIRheology
-        µ(I) parameters (glass beads by default).
+        µs, µ2 and I0 of the grains (glass beads by default).
 
     Returns
     -------
@@ -344,15 +338,13 @@ def lambda_c_simplified_asymptote(eps: ArrayLike, alpha: ArrayLike,
 
     Parameters
     ----------
-    eps, alpha : array_like
-        ε > 0 and α > 0 (broadcast together).
-    rheology : MuIRheology
-        µ(I) parameters (glass beads by default).
+    eps, alpha, rheology
+        As for :func:`lambda_c_simplified`.
 
     Returns
     -------
     ndarray
-        Λ_c of the asymptote.
+        The asymptote's Λ_c.
     """
     coeff = math.sqrt(rheology.delta_mu / (rheology.mu_s * rheology.I0))
     return lambda_c_power_law(eps, alpha, coeff)
@@ -481,12 +473,12 @@ class CouetteSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Couette velocity is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            u*, shaped like ``y``.
         """
         local, flowing = self._local(y)
         u = couette_velocity_closed_form(local, self._flowing_lam, self.eps, self.alpha,
@@ -499,12 +491,12 @@ class CouetteSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Couette shear rate is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            γ̇* = (H/U0) du/dy, shaped like ``y``.
         """
         local, flowing = self._local(y)
         rate = couette_shear_rate(local, self._flowing_lam, self.eps, self.alpha,
@@ -517,12 +509,12 @@ class CouetteSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Couette pressure is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            P* ≥ 1, shaped like ``y``.
         """
         return 1.0 + self.eps * self.lam * (1.0 - np.asarray(y, dtype=float))
 
@@ -532,12 +524,12 @@ class CouetteSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Couette inertial number is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            I ≥ 0, shaped like ``y``.
         """
         return self.alpha * self.shear_rate(y) / (self.lam * np.sqrt(self.pressure(y)))
 

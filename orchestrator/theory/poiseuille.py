@@ -64,10 +64,8 @@ def poiseuille_groups(H: float, d: float, K: float, P0: float, phi: float = 0.6)
 
     Parameters
     ----------
-    H : float
-        Gap [m].
-    d : float
-        Grain diameter [m].
+    H, d : float
+        Channel height and grain diameter [m].
     K : float
         Pressure gradient dp/dx < 0 [Pa/m].
     P0 : float
@@ -97,7 +95,7 @@ def beta_asymptote_thesis(rheology: MuIRheology = GLASS_BEADS) -> float:
     Parameters
     ----------
     rheology : MuIRheology
-        µ(I) parameters (glass beads by default).
+        µs and µ2 of the grains (I0 plays no part).
 
     Returns
     -------
@@ -113,7 +111,7 @@ def beta_range_consistent(rheology: MuIRheology = GLASS_BEADS) -> tuple[float, f
     Parameters
     ----------
     rheology : MuIRheology
-        µ(I) parameters (glass beads by default).
+        The µs and µ2 that bound the interval.
 
     Returns
     -------
@@ -189,12 +187,12 @@ class PoiseuilleSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Poiseuille velocity is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            u*, zero at both walls, shaped like ``y``.
         """
         yc = self.yield_position
         if yc == 0.0:
@@ -216,12 +214,12 @@ class PoiseuilleSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Poiseuille shear rate is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            du*/dy*, shaped like ``y``.
         """
         y = np.asarray(y, dtype=float)
         eta = self._lower(y)
@@ -238,12 +236,12 @@ class PoiseuilleSolution:
         Parameters
         ----------
         y : array_like
-            Height y* = y/H, in [0, 1].
+            Heights y* = y/H in [0, 1] at which the Poiseuille shear stress is evaluated.
 
         Returns
         -------
         ndarray
-            Shaped like ``y``.
+            τ*, shaped like ``y``.
         """
         y = np.asarray(y, dtype=float)
         linear = self.beta**2 * (0.5 - y)
@@ -312,13 +310,9 @@ def velocity_small_beta(y: ArrayLike, beta: float, lam: float,
     Parameters
     ----------
     y : array_like
-        Height y* = y/H, in [0, 1].
-    beta : float
-        β > 0.
-    lam : float
-        Λ > 0.
-    rheology : MuIRheology
-        µ(I) parameters (glass beads by default).
+        Heights y* = y/H in [0, 1].
+    beta, lam, rheology
+        As for :func:`umax_small_beta`.
 
     Returns
     -------

@@ -42,7 +42,7 @@ class MuIRheology:
         Parameters
         ----------
         I : array_like
-            Inertial number(s), ≥ 0.
+            Inertial numbers (4.2), ≥ 0.
 
         Returns
         -------
@@ -87,12 +87,12 @@ class MuIRheology:
         Parameters
         ----------
         I : array_like
-            Inertial number(s), ≥ 0.
+            Where to differentiate, I ≥ 0.
 
         Returns
         -------
         ndarray
-            µ'(I), shaped like ``I``.
+            µ'(I) > 0, shaped like ``I``.
         """
         I = np.asarray(I, dtype=float)
         return self.delta_mu * self.I0 / (self.I0 + I) ** 2
@@ -105,7 +105,7 @@ class MuIRheology:
         Parameters
         ----------
         I : array_like
-            Inertial number(s), ≥ 0.
+            Inertial numbers to test, ≥ 0.
 
         Returns
         -------
@@ -128,7 +128,7 @@ class MuIRheology:
         Parameters
         ----------
         I : array_like
-            Inertial number(s), ≥ 0.
+            As for :meth:`barker_criterion`.
 
         Returns
         -------

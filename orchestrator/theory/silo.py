@@ -186,12 +186,8 @@ def janssen_apparent_mass(mass: ArrayLike, rho: float, area: float, radius: floa
         Bulk density [kg/m³].
     area : float
         Cross-section A [m²].
-    radius : float
-        Equivalent radius R [m].
-    K : float
-        Janssen coefficient.
-    mu_w : float
-        Wall friction.
+    radius, K, mu_w : float
+        As for :func:`janssen_length`.
 
     Returns
     -------
@@ -214,10 +210,8 @@ def janssen_wall_stress(z: ArrayLike, h: float, sigma_sat: float, lam: float) ->
 
     Parameters
     ----------
-    z : array_like
-        Height above the bottom [m].
-    h : float
-        Fill height [m].
+    z, h : array_like, float
+        Heights above the bottom and the fill height [m], as for :func:`janssen_stress`.
     sigma_sat : float
         Saturation wall stress [Pa].
     lam : float

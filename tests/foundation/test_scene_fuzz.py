@@ -29,34 +29,25 @@ from orchestrator.execute import execute
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.effects import Effect, Output
 from orchestrator.scene.loading import read_toml
-from orchestrator.scene.model import (
-    ChannelGeometry,
-    CollisionGeometry,
-    Material,
-    Numerics,
-    Regularisation,
-    Rheology,
-    Scene,
-    SiloGeometry,
-)
+from orchestrator.scene import model
 
 SCENES = Path(__file__).resolve().parents[2] / "workflows" / "scenes"
 REFERENCE = {path.stem: read_toml(path) for path in sorted(SCENES.glob("*.toml"))}
 SECTIONS: dict[str, tuple[type, ...]] = {
-    "": (Scene,),
-    "material": (Material,),
-    "rheology": (Rheology,),
-    "numerics": (Numerics,),
-    "numerics.regularisation": (Regularisation,),
-    "geometry": (SiloGeometry, CollisionGeometry, ChannelGeometry),
+    "": (model.Scene,),
+    "material": (model.Material,),
+    "rheology": (model.Rheology,),
+    "numerics": (model.Numerics,),
+    "numerics.regularisation": (model.Regularisation,),
+    "geometry": (model.SiloGeometry, model.CollisionGeometry, model.ChannelGeometry),
 }
 NESTED = {"material", "rheology", "numerics", "regularisation", "geometry"}
 #: every leaf field the model knows, as a dotted path
 FIELD_PATHS = sorted(
     {f"{prefix + '.' if prefix else ''}{name}" for prefix, models in SECTIONS.items()
-     for model in models for name in model.model_fields if name not in NESTED}
+     for cls in models for name in cls.model_fields if name not in NESTED}
 )
-TOP_LEVEL = set(Scene.model_fields)
+TOP_LEVEL = set(model.Scene.model_fields)
 
 
 def _literals(annotation: Any) -> set[str]:
@@ -69,8 +60,8 @@ def _literals(annotation: Any) -> set[str]:
 
 
 #: every string choice the model offers (engines, kinds, flows, regularisations, ...)
-LITERALS = sorted({lit for models in SECTIONS.values() for model in models
-                   for info in model.model_fields.values() for lit in _literals(info.annotation)})
+LITERALS = sorted({lit for models in SECTIONS.values() for cls in models
+                   for info in cls.model_fields.values() for lit in _literals(info.annotation)})
 EXTREMES = [0, 0.0, -1, -1.0, 1e-300, 1e300, -1e300, math.nan, math.inf, -math.inf, 1e-12, 1e12,
             2**31, 2**63 - 1, -(2**63)]
 #: LIGGGHTS reads integers as 32-bit ints

@@ -26,6 +26,8 @@ MAX_GRAIN_STEPS = 1e12
 #: Simulated DEM time, settling plus discharge [s]: the thesis's discharges last well under 1 s;
 #: the silo deck recycles grains every ≤ 2 ms, so its length grows with this time.
 MAX_DEM_SIMULATED_TIME = 10.0
+#: Samples of the requested outputs over a run (snapshots, profiles, fields).
+MAX_SAMPLES = 100_000
 #: Time steps of a transient FEM run, and cells of a 2-D FEM mesh.
 MAX_FEM_STEPS = 1_000_000
 MAX_FEM_CELLS = 1_000_000
@@ -45,12 +47,28 @@ def feasibility_problems(scene: Scene) -> list[str]:
         One message per problem, each naming the field path(s), the value and the limit.
     """
     geo = scene.geometry
+    problems = _sampling_problems(scene)
     if isinstance(geo, ChannelGeometry):
-        return _fem_problems(scene, geo)
-    problems = _stability_problems(scene)
+        return problems + _fem_problems(scene, geo)
+    problems += _stability_problems(scene)
     if isinstance(geo, SiloGeometry) and not problems:
         problems += _silo_work_problems(scene, geo)
     return problems
+
+
+def _sampling_problems(scene: Scene) -> list[str]:
+    num = scene.numerics
+    if num.output_interval is None:
+        return []
+    if num.output_interval > num.duration:
+        return [f"numerics.output_interval = {num.output_interval:g} s: must not exceed numerics.duration "
+                f"= {num.duration:g} s (not one sample would be taken)"]
+    samples = num.duration / num.output_interval
+    if samples > MAX_SAMPLES:
+        return [f"numerics.output_interval = {num.output_interval:g} s: {samples:.3g} samples over "
+                f"numerics.duration = {num.duration:g} s; at most {MAX_SAMPLES:.0e} allowed, i.e. an "
+                f"interval of at least {num.duration / MAX_SAMPLES:.3g} s"]
+    return []
 
 
 def verlet_time_step_limit(pair: PairContact) -> float:

@@ -114,6 +114,15 @@ def test_long_dem_run(tmp_path):
         in run_silo(tmp_path, "numerics.duration=1e4")
 
 
+def test_output_sampling_is_bounded(tmp_path):
+    # an interval of 1e4 s wrote `dump every 5000000000` (beyond LIGGGHTS's 32-bit integers)
+    assert "numerics.output_interval = 10000 s: must not exceed numerics.duration = 0.2 s" \
+        in run_silo(tmp_path, "numerics.output_interval=1e4")
+    message = run_silo(tmp_path, "numerics.output_interval=1e-9")
+    assert "numerics.output_interval = 1e-09 s: 2e+08 samples over numerics.duration = 0.2 s" in message
+    assert "at most 1e+05 allowed, i.e. an interval of at least 2e-06 s" in message
+
+
 def test_orifice_wider_than_the_box_gets_one_message(tmp_path):
     message = run_silo(tmp_path, "geometry.orifice_x=0.01")
     assert "geometry.orifice_x = 0.01 m: must be in (0.0005, 0.006] m" in message

@@ -63,7 +63,9 @@ def _literals(annotation: Any) -> set[str]:
 LITERALS = sorted({lit for models in SECTIONS.values() for cls in models
                    for info in cls.model_fields.values() for lit in _literals(info.annotation)})
 EXTREMES = [0, 0.0, -1, -1.0, 1e-300, 1e300, -1e300, math.nan, math.inf, -math.inf, 1e-12, 1e12,
-            2**31, 2**63 - 1, -(2**63)]
+            2**31, 2**63 - 1, -(2**63),
+            # values at or near the field bounds, where a valid scene is most extreme
+            1e-9, 1e-6, 1e-4, 1e-3, 0.01, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e7, 1e9]
 #: LIGGGHTS reads integers as 32-bit ints
 MAX_LIGGGHTS_INT = 2**31 - 1
 

@@ -14,12 +14,20 @@ from orchestrator.engines.liggghts.runner import run_liggghts
 from orchestrator.errors import InputError, SolverError
 from orchestrator.execute import execute
 from orchestrator.io.rundir import RunDirectory
+from orchestrator.scene import Scene
 
 from .conftest import requires_liggghts, scene
 
 
 def _manifest(run_dir) -> dict:
     return json.loads((run_dir / "manifest.json").read_text())
+
+
+def _past_validation(name: str, **numerics) -> Scene:
+    """A reference scene with ``numerics`` set past validation (``model_copy`` does not validate):
+    the scene layer refuses these unstable steps; here LIGGGHTS's own failure must still be caught."""
+    base = scene(name)
+    return base.model_copy(update={"numerics": base.numerics.model_copy(update=numerics)})
 
 
 @requires_liggghts
@@ -29,7 +37,9 @@ def test_time_step_far_too_large(tmp_path):
     LIGGGHTS 3.8.0 drops grains leaving a fixed box without the 'Lost atoms' error here; the
     first sign is dangerous neighbour-list builds (grains moving more than half the skin).
     """
-    bad = scene("silo_small", "numerics.time_step=2e-3")
+    with pytest.raises(InputError, match="numerics.time_step = 0.002 s: velocity Verlet is unstable"):
+        scene("silo_small", "numerics.time_step=2e-3")
+    bad = _past_validation("silo_small", time_step=2e-3)
     with pytest.raises(SolverError, match="dangerous neighbour-list builds|lost atoms|non-finite") as info:
         execute(bad, tmp_path)
     assert "Dangerous builds" in info.value.log_tail or "Lost atoms" in info.value.log_tail
@@ -41,7 +51,7 @@ def test_time_step_far_too_large(tmp_path):
 @requires_liggghts
 def test_collision_not_resolved_by_a_huge_time_step(tmp_path):
     with pytest.raises(SolverError, match="collision not resolved"):
-        execute(scene("collision_liggghts", "numerics.time_step=3e-5"), tmp_path)
+        execute(_past_validation("collision_liggghts", time_step=3e-5), tmp_path)
 
 
 @requires_liggghts

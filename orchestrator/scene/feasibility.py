@@ -47,13 +47,14 @@ def feasibility_problems(scene: Scene) -> list[str]:
         One message per problem, each naming the field path(s), the value and the limit.
     """
     geo = scene.geometry
-    problems = _sampling_problems(scene)
     if isinstance(geo, ChannelGeometry):
-        return problems + _fem_problems(scene, geo)
-    problems += _stability_problems(scene)
-    if isinstance(geo, SiloGeometry) and not problems:
-        problems += _silo_work_problems(scene, geo)
-    return problems
+        problems = _fem_problems(scene, geo)
+    else:
+        problems = _stability_problems(scene)
+        if isinstance(geo, SiloGeometry) and not problems:
+            problems = _silo_work_problems(scene, geo)
+    # the sampling follows from the duration and the step: judged once those are acceptable
+    return problems or _sampling_problems(scene)
 
 
 def _sampling_problems(scene: Scene) -> list[str]:

@@ -129,7 +129,8 @@ Seconds = _bounded(0.0, 1e4, unit="s")
 #: Most grains a scene may hold (given, or estimated from the fill height).
 MAX_GRAINS = 10_000_000
 
-#: Velocity-Verlet on a linear spring is stable for ω dt < 2, with ω ≈ π / t_c: dt/t_c < 2/π.
+#: Velocity-Verlet on an undamped spring is stable for ω dt < 2, ω = π / t_c: dt/t_c < 2/π. Damping
+#: lowers the limit; the scene's own is checked by orchestrator.scene.feasibility.verlet_time_step_limit.
 VERLET_STABILITY_FRACTION = 2.0 / math.pi
 #: LIGGGHTS seeds are 32-bit integers; the deck's seeds are the primes from 10000 + seed upwards.
 MAX_SEED = 1_000_000_000
@@ -147,6 +148,7 @@ class Material(_Strict):
     density: _bounded(1.0, 1e5, unit="kg/m³") = Field(
         2500.0, description="solid density ρ_s [kg/m³]"
     )
+    # below 0.01 the dashpot (γ_n t_c = -2 ln e_n > 9) forces steps under t_c/6 (docs/physics.md §1.4)
     restitution: _bounded(0.01, 1.0) = Field(
         0.885, description="normal coefficient of restitution e_n (grain–grain)"
     )
@@ -267,6 +269,7 @@ class Regularisation(_Strict):
     kind: Literal["sqrt", "floor", "clip", "partial"] = Field(
         "sqrt", description="sqrt(|γ̇|²+δ²), floor |γ̇| ≥ γ_min, η clipping, or Barker–Gray partial"
     )
+    # below 1e-12 the regularised rate sqrt(|γ̇|² + δ²) is lost in double precision
     delta: _bounded(1e-12, 10.0) = Field(1e-6, description="δ of the sqrt form (final value)")
     gamma_min: _bounded(1e-12, 10.0) = Field(1e-5, description="γ_min of the floor form")
     eta_max: Optional[_bounded(1e-6, 1e12)] = Field(
@@ -312,6 +315,7 @@ class Numerics(_Strict):
         "mixed for 1-D with the full divergence, primal otherwise",
     )
     regularisation: Regularisation = Regularisation()
+    # below 1e-14 a residual cannot fall further in double precision: Newton would never stop
     newton_rtol: _bounded(1e-14, 1.0, hi_open=True) = Field(
         1e-10, description="Newton: relative residual tolerance"
     )

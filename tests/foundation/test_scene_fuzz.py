@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 
 from orchestrator.engines import get_engine
 from orchestrator.engines.liggghts.engine import LiggghtsEngine
-from orchestrator.errors import InputError
+from orchestrator.errors import InputError, MissingDependencyError
 from orchestrator.execute import execute
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.effects import Effect, Output
@@ -218,6 +218,9 @@ def test_fuzzed_scenes_are_refused_cleanly_or_build(tmp_path):
                 pass
             if root.exists() and any(root.iterdir()):
                 failures.append(f"execute wrote {list(root.rglob('*'))} for a refused scene ({exc})")
+            return
+        except MissingDependencyError:  # a machine without this solver: nothing to check against
+            figures["engine not installed"] += 1
             return
         except Exception as exc:
             figures["tracebacks"] += 1

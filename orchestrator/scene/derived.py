@@ -111,6 +111,13 @@ class DemContact:
         return min(self.grain_grain.contact_time, self.grain_wall.contact_time)
 
     def to_dict(self) -> dict[str, Any]:
+        """The contact as plain data, for deck comments and `grainflow validate`.
+
+        Returns
+        -------
+        dict
+            Every field (SI units) and ``dt_over_tc``, the step over the shorter collision time.
+        """
         return {**asdict(self), "dt_over_tc": self.time_step / self.min_contact_time}
 
 

@@ -41,6 +41,13 @@ class StudyResult:
         return [row for row in self.rows if row["status"] != "ok"]
 
     def table(self) -> pd.DataFrame:
+        """The rows as a table, scalar columns only (lists such as profiles are left to study.json).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per run, in the study's order.
+        """
         scalar = [
             {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool)) or v is None}
             for row in self.rows
@@ -48,6 +55,13 @@ class StudyResult:
         return pd.DataFrame(scalar)
 
     def to_dict(self) -> dict[str, Any]:
+        """The study as written to ``study.json``.
+
+        Returns
+        -------
+        dict
+            ``study_dir``, every run's row, the numbers of successful and failed runs, and the fit.
+        """
         return {
             "study_dir": str(self.path),
             "runs": self.rows,

@@ -431,7 +431,13 @@ class ContactParameters:
     wall_t_c: float
 
     def to_dict(self) -> dict[str, object]:
-        """Plain dict of all fields (JSON-ready)."""
+        """Every field as a plain dict.
+
+        Returns
+        -------
+        dict
+            JSON-ready: the units are those of the fields (SI).
+        """
         return asdict(self)
 
 

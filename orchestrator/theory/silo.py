@@ -50,7 +50,14 @@ class FitResult:
                 for n, c in zip(self.names, np.diag(self.covariance))}
 
     def to_dict(self) -> dict[str, object]:
-        """JSON-ready summary (plain floats and lists)."""
+        """JSON-ready summary of the fit.
+
+        Returns
+        -------
+        dict
+            Plain floats and lists: ``params`` and ``stderr`` by name, ``covariance``, ``n_points``,
+            ``chi2_reduced`` and ``absolute_sigma``.
+        """
         return {"params": self.params, "stderr": self.stderr,
                 "covariance": self.covariance.tolist(), "n_points": self.n_points,
                 "chi2_reduced": self.chi2_reduced, "absolute_sigma": self.absolute_sigma}

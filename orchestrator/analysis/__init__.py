@@ -1,17 +1,23 @@
-"""Engine-agnostic analysis: from particle records to metrics, tables and figures (shared by DEM engines).
+"""Engine-agnostic analysis: pure functions from particle records and sampled profiles to metrics.
 
-- :mod:`.silo`: a silo discharge's metrics, tables and figures from an engine's flow table and
-  snapshot series (the one path both DEM engines take; its docstring is the contract);
-- :mod:`.silo_snapshots`: each particle snapshot reduced as it arrives, combined over a window;
-- :mod:`.discharge`: Q(t) from cumulative counts, the steady window, Q with a 95 % CI;
+Silo and collision (shared by the DEM engines):
+
+- :mod:`.silo`: the metrics, tables and figures of one silo discharge, from any DEM engine's
+  flow table and snapshots (the one path both DEM engines take; its docstring is the contract);
+- :mod:`.discharge`: Q(t) from cumulative counts and the steady window (MSER);
+- :mod:`.precision`: Q with its 95 % CI by batch means sized by the correlation time (how
+  precisely Q is known; when a run may stop);
 - :mod:`.packing`: exact sphere–slab volumes, packing fraction above the orifice;
 - :mod:`.profiles`: coarse-grained v_z(x) at heights z and the kinematic-model b(z);
-- :mod:`.precision`: the mean of a correlated series with batch means sized by its correlation
-  time (how precisely Q is known; when a run may stop);
-- :mod:`.overlaps`: grain–grain overlaps of a snapshot (is the stiffness stiff enough?);
-- :mod:`.janssen`: wall stress σw(z) and load balance of a settled column;
+- :mod:`.silo_snapshots`: per-snapshot reductions of a discharge, combined over the steady window;
+- :mod:`.overlaps`: grain–grain overlaps of a snapshot (is the contact stiff enough?);
+- :mod:`.janssen`: wall stress σw(z) and the load balance of a settled column;
 - :mod:`.collision`: restitution and contact time of a binary collision, and its metrics;
-- :mod:`.channel`: channel velocity profiles (any engine): relative L² error, static height,
-  plug half-width, peak-to-mean, plug fraction, Λ_c from the shear stress;
+
 - :mod:`.figures`: the PNG figures of one silo run (thesis Figs 3.7–3.18 style).
+
+Channels (FEM, DEM or theory alike):
+
+- :mod:`.channel`: diagnostics of sampled velocity profiles: relative L² error, static height,
+  plug half-width, peak-to-mean, plug fraction, Λ_c from the shear stress.
 """

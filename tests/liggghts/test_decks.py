@@ -207,19 +207,24 @@ def test_primes_from_matches_trial_division_and_fits_liggghts_integers():
 
 
 def test_deck_at_the_longest_duration_is_built_at_once_with_a_cycle_of_seeds():
-    """numerics.duration = 1e4 s (the schema's maximum) used to write one prime seed per recycling
-    chunk (millions, found by trial division: minutes in Python before LIGGGHTS started). Now
-    seeds.txt holds at most RECYCLE_SEEDS and the deck cycles through it; the loops still cover
-    the whole duration, and overshoot it by less than one chunk per cycle."""
+    """A long discharge used to write one prime seed per recycling chunk (found by trial division:
+    minutes in Python for 1e4 s before LIGGGHTS started). Now seeds.txt holds at most
+    RECYCLE_SEEDS and the deck cycles through it; the loops still cover the whole duration, and
+    overshoot it by less than one chunk per cycle. The duration is the longest a DEM scene may
+    simulate (scene.feasibility), thousands of chunks."""
     import threading
 
     from orchestrator.engines.liggghts.deck import RECYCLE_SEEDS
+    from orchestrator.scene.feasibility import MAX_DEM_SIMULATED_TIME
 
+    settle = scene("silo_small").numerics.settle_time
+    longest = MAX_DEM_SIMULATED_TIME - settle
     built = []
-    worker = threading.Thread(target=lambda: built.append(build_deck(scene("silo_small", "numerics.duration=1e4"))))
+    worker = threading.Thread(
+        target=lambda: built.append(build_deck(scene("silo_small", f"numerics.duration={longest!r}"))))
     worker.start()
     worker.join(timeout=60)  # a generous bound (it takes ~30 ms): this asserts it completes, not its speed
-    assert built, "building the deck of a 1e4 s discharge did not complete in 60 s"
+    assert built, f"building the deck of a {longest:g} s discharge did not complete in 60 s"
     deck = built[0]
     seeds = deck.files["seeds.txt"].split()
     cycles = int(re.search(r"^variable\s+cycle loop (\d+)$", deck.text, flags=re.M).group(1))
@@ -227,7 +232,7 @@ def test_deck_at_the_longest_duration_is_built_at_once_with_a_cycle_of_seeds():
     chunk_steps = deck.plan.chunk_steps
     assert len(seeds) == chunks <= RECYCLE_SEEDS and len(set(seeds)) == len(seeds)
     discharge = cycles * chunks * chunk_steps * deck.plan.time_step
-    assert 1e4 <= discharge < 1e4 + (cycles + 1) * chunk_steps * deck.plan.time_step
+    assert cycles > 1 and longest <= discharge < longest + (cycles + 1) * chunk_steps * deck.plan.time_step
     assert discharge == pytest.approx(deck.plan.discharge_time)
 
 
@@ -242,7 +247,11 @@ def test_values_liggghts_cannot_represent_are_refused_with_field_value_and_range
                                                                                  numerics, field, bound):
     """Step counts beyond LIGGGHTS's 32-bit integers, or a box beyond its neighbour bins, are
     refused before anything is written (stiffness = 1e300 gave 'timestep 1.8e-155' and a 100-digit
-    insert_every; height = 1e300 crashed LIGGGHTS)."""
+    insert_every; height = 1e300 crashed LIGGGHTS).
+
+    The scene model's own bounds (scene.feasibility) refuse these values first; the engine's
+    limits stand behind them for any scene that reaches it, so they are checked here on the same
+    values set past validation (``model_copy`` does not validate)."""
     from orchestrator.execute import execute
     from orchestrator.paths import SCENES
     from orchestrator.scene import scene_from_dict
@@ -254,16 +263,25 @@ def test_values_liggghts_cannot_represent_are_refused_with_field_value_and_range
     raw["material"].update(material)
     raw["geometry"].update(geometry)
     raw["numerics"].update(numerics)
+    path = field.split(" = ")[0]
+    with pytest.raises(InputError, match=re.escape(path.split(".")[0])):
+        scene_from_dict(raw)  # refused by the scene model, before any engine
+
+    base = scene("silo_small")
+    updates = {"material": material | ({"contact_time": None} if "stiffness" in material else {}),
+               "geometry": geometry, "numerics": numerics}
+    past = base.model_copy(update={section: getattr(base, section).model_copy(update=values)
+                                   for section, values in updates.items() if values})
     with pytest.raises(InputError) as info:
-        execute(scene_from_dict(raw), tmp_path)
+        execute(past, tmp_path)
     message = str(info.value)
     assert message.startswith(field) and re.search(bound, message), message
     assert not any(tmp_path.iterdir())
     # the bound it gives is one LIGGGHTS can run: the value at the bound passes the check
     allowed = float(re.search(bound, message).group("v"))
-    key = field.split(" = ")[0].split(".")
-    raw[key[0]][key[1]] = allowed * (0.999 if "≤" in message else 1.001)
-    LiggghtsEngine().check(scene_from_dict(raw))
+    section, key = path.split(".")
+    at_bound = {key: allowed * (0.999 if "≤" in message else 1.001)}
+    LiggghtsEngine().check(past.model_copy(update={section: getattr(past, section).model_copy(update=at_bound)}))
 
 
 def test_a_collision_too_short_for_its_trajectory_is_refused():
@@ -274,6 +292,11 @@ def test_a_collision_too_short_for_its_trajectory_is_refused():
     raw = read_toml(SCENES / "collision_liggghts.toml")
     del raw["material"]["contact_time"]
     raw["material"]["stiffness"] = 1e300
+    with pytest.raises(InputError, match=r"material\.stiffness = 1e\+300: must be in"):
+        scene_from_dict(raw)  # the scene model's bound comes first
+    base = scene("collision_liggghts")
+    past = base.model_copy(update={"material": base.material.model_copy(
+        update={"stiffness": 1e300, "contact_time": None})})
     with pytest.raises(InputError, match=r"^material\.stiffness = 1e\+300 N/m: the contact lasts .* allowed "
                                          r"material\.stiffness ≤ [\d.e+]+ N/m"):
-        LiggghtsEngine().check(scene_from_dict(raw))
+        LiggghtsEngine().check(past)

@@ -11,6 +11,7 @@ grainflow (:mod:`orchestrator.engines.launch`).
 from __future__ import annotations
 
 import contextlib
+import os
 import platform
 import resource
 import signal
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Optional
 
+from orchestrator.catalogue import try_record
 from orchestrator.engines import Engine, RunOptions, get_engine
 from orchestrator.environment import manifest_versions
 from orchestrator.errors import GrainflowError, SolverError
@@ -112,12 +114,14 @@ def execute(
         "scene_name": scene.name,
         "engine": scene.engine,
         "host": platform.node(),
+        "pid": os.getpid(),  # with host: a run left "running" by a dead process reads "interrupted"
         "platform": platform.platform(),
         "np": options.np,
         "start_time": utc_now(),
         "status": STATUS_RUNNING,
     }
     run.write_manifest(manifest)
+    try_record(run.path)
     wall0, cpu0 = time.perf_counter(), _cpu_seconds()
 
     def finish(status: str, error: Optional[str] = None) -> None:
@@ -131,6 +135,7 @@ def execute(
         if error is not None:
             manifest["error"] = error
         run.write_manifest(manifest)
+        try_record(run.path)
 
     try:
         with stop_signals_raise():

@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
 from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
 from orchestrator.scene import Scene, run_directory_name, scene_hash, scene_to_toml
@@ -30,6 +31,8 @@ if TYPE_CHECKING:  # pandas is imported by whoever builds a frame; a run's start
 STATUS_RUNNING = "running"
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
+#: not written by anyone: a manifest still ``running`` whose process is gone (see classify_status)
+STATUS_INTERRUPTED = "interrupted"
 
 
 def utc_now() -> str:
@@ -41,6 +44,46 @@ def utc_now() -> str:
         E.g. ``2026-12-12T05:30:00+00:00``.
     """
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+
+
+def process_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this host (signal 0 probes without sending anything)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by another user
+        return True
+    return True
+
+
+def classify_status(
+    manifest: Mapping[str, Any], this_host: str, pid_alive: Callable[[int], bool] = process_alive
+) -> str:
+    """How a run stands: ``ok``, ``failed``, ``running`` or ``interrupted``.
+
+    A manifest left at ``running`` by a process that died without writing its end (``kill -9``,
+    power loss) is ``interrupted`` when it names this host and a PID that ``pid_alive`` says is
+    gone. A run on another host, or from before PIDs were recorded, cannot be checked and stays
+    ``running``. A PID reused by a later process makes a dead run look alive: never the reverse.
+    A manifest with no known status is ``failed``: it is not a result to trust.
+
+    Parameters
+    ----------
+    manifest
+        The run's ``manifest.json`` (``status``, and ``host`` and ``pid`` from its start).
+    this_host
+        ``platform.node()`` of the caller.
+    pid_alive
+        Liveness probe for a PID on this host (:func:`process_alive`).
+    """
+    status = manifest.get("status")
+    if status in (STATUS_OK, STATUS_FAILED):
+        return status
+    pid = manifest.get("pid")
+    if status == STATUS_RUNNING and manifest.get("host") == this_host and isinstance(pid, int):
+        return STATUS_RUNNING if pid_alive(pid) else STATUS_INTERRUPTED
+    return STATUS_RUNNING if status == STATUS_RUNNING else STATUS_FAILED
 
 
 class RunDirectory:

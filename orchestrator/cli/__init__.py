@@ -16,6 +16,7 @@ from orchestrator.cli.deck import deck
 from orchestrator.cli.output import emit_json
 from orchestrator.cli.report import report
 from orchestrator.cli.run import run
+from orchestrator.cli.runs import runs_app
 from orchestrator.cli.study import study
 from orchestrator.cli.theory import theory_app
 from orchestrator.cli.validate import validate
@@ -39,6 +40,7 @@ app = typer.Typer(
 for command in (run, validate, deck, study, report, check):
     app.command()(command)
 app.add_typer(theory_app, name="theory")
+app.add_typer(runs_app, name="runs")
 
 #: click's base exception class, whichever click typer runs on (PyPI typer vendors its own copy)
 ClickException = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")

@@ -50,7 +50,7 @@ def write_parquet(table: RunTable, path: str | Path) -> Path:
     except ImportError as exc:
         raise MissingDependencyError(
             f"Parquet export needs pyarrow, which cannot be imported ({exc}): "
-            "pip install 'grainflow[parquet]' (or pip install pyarrow); --csv FILE needs nothing more"
+            "pip install pyarrow (the optional extra 'parquet' of grainflow); --csv FILE needs nothing more"
         ) from None
     frame = to_frame(table)
     for label in frame.columns[frame.dtypes == object]:

@@ -1,0 +1,69 @@
+"""Writers at once: processes that catalogue runs simultaneously, and add new columns while doing so,
+leave a consistent catalogue holding every run."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sqlite3
+import subprocess
+import sys
+import time
+from contextlib import closing
+
+from orchestrator.catalogue import find
+from orchestrator.catalogue.index import catalogue_path
+
+from .conftest import REPO
+
+RUNS_PER_WRITER = 150
+
+_WRITER = """
+import json, shutil, sys, time
+from pathlib import Path
+from orchestrator.catalogue import record
+source, root, tag, count = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+Path(root, f"ready-{tag}").touch()
+while not Path(root, "go").exists():
+    time.sleep(0.001)
+for i in range(count):
+    folder = root / f"{tag}_{i:04d}-{i:012x}"
+    shutil.copytree(source, folder)
+    metrics = json.loads((folder / "metrics.json").read_text())
+    # a metric only this writer has, so both add columns while the other writes rows
+    metrics[f"only_{tag}_{i % 7}"] = i
+    (folder / "metrics.json").write_text(json.dumps(metrics))
+    record(folder)
+"""
+
+
+def test_two_processes_recording_at_once_lose_nothing(sweep, tmp_path):
+    source = next(p for p in sweep.iterdir() if p.is_dir())
+    root = tmp_path / "shared"
+    root.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    writers = [
+        subprocess.Popen([sys.executable, "-c", _WRITER, str(source), str(root), tag, str(RUNS_PER_WRITER)],
+                         env=env, stderr=subprocess.PIPE, text=True)
+        for tag in ("a", "b")
+    ]
+    try:
+        while not all((root / f"ready-{tag}").exists() for tag in ("a", "b")):
+            assert all(w.poll() is None for w in writers), [w.stderr.read() for w in writers]
+            time.sleep(0.01)
+        (root / "go").touch()  # start both at the same instant, so their transactions interleave
+        errors = [w.communicate(timeout=300)[1] for w in writers]
+    finally:
+        for w in writers:
+            if w.poll() is None:
+                w.kill()
+    assert [w.returncode for w in writers] == [0, 0], errors
+    assert not any("CatalogueWarning" in e or "locked" in e for e in errors), errors
+
+    with closing(sqlite3.connect(catalogue_path(root))) as conn:
+        assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    table = find(root, fields=["run", "status", "metrics.only_a_3", "metrics.only_b_3"])
+    assert len(table.rows) == 2 * RUNS_PER_WRITER and {row[1] for row in table.rows} == {"ok"}
+    by_run = {row[0]: row for row in table.rows}
+    assert by_run[f"a_0003-{3:012x}"][2:] == (3, None) and by_run[f"b_0010-{10:012x}"][2:] == (None, 10)
+    shutil.rmtree(root)

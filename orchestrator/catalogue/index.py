@@ -65,12 +65,13 @@ def status_sql() -> str:
 
 def connect(root: str | Path) -> sqlite3.Connection:
     """Open (creating if needed) the catalogue of ``root``; the caller closes it."""
-    Path(root).mkdir(parents=True, exist_ok=True)
-    # isolation_level=None: no implicit transactions, ours are explicit BEGIN IMMEDIATE
-    conn = sqlite3.connect(catalogue_path(root), timeout=BUSY_TIMEOUT_SECONDS, isolation_level=None)
+    path = catalogue_path(root)
+    if not path.exists():
+        _create(path)
+    conn = _open(path)
     try:
-        conn.execute("PRAGMA journal_mode=WAL")
-        conn.execute("PRAGMA synchronous=NORMAL")  # in WAL: durable at checkpoints, never corrupt
+        if conn.execute("PRAGMA journal_mode").fetchone()[0] != "wal":
+            conn.execute("PRAGMA journal_mode=WAL")
         this_host = platform.node()
         conn.create_function(
             _STATUS_FUNCTION, 3,
@@ -83,13 +84,38 @@ def connect(root: str | Path) -> sqlite3.Connection:
     return conn
 
 
+def _open(path: Path) -> sqlite3.Connection:
+    # isolation_level=None: no implicit transactions, ours are explicit BEGIN IMMEDIATE
+    conn = sqlite3.connect(path, timeout=BUSY_TIMEOUT_SECONDS, isolation_level=None)
+    conn.execute("PRAGMA synchronous=NORMAL")  # in WAL: durable at checkpoints, never corrupt
+    return conn
+
+
+def _create(path: Path) -> None:
+    """Make an empty catalogue in WAL mode under another name, then link it into place.
+
+    Two processes that find no catalogue both build one and the first link wins: nobody ever
+    opens a half-made file, nor switches a file to WAL while another process uses it.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    draft = path.with_name(f".{path.name}.{os.getpid()}.new")
+    try:
+        with closing(_open(draft)) as conn:
+            conn.execute("PRAGMA journal_mode=WAL")  # recorded in the file: every opener is in WAL
+            _ensure_schema(conn)
+        os.link(draft, path)
+    except FileExistsError:
+        pass
+    finally:
+        draft.unlink(missing_ok=True)
+
+
 def _ensure_schema(conn: sqlite3.Connection) -> None:
     if conn.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION:
         return
     with _transaction(conn):
-        version = conn.execute("PRAGMA user_version").fetchone()[0]
-        if version == SCHEMA_VERSION:  # another process made it while we waited
-            return
+        if conn.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION:
+            return  # another process made it while we waited
         # an older layout is rebuilt from the folders, which hold everything it held
         conn.execute("DROP TABLE IF EXISTS runs")
         fixed = ", ".join(quote(name) for name in RUN_FIELDS[1:])

@@ -4,7 +4,6 @@ leave a consistent catalogue holding every run."""
 from __future__ import annotations
 
 import os
-import shutil
 import sqlite3
 import subprocess
 import sys
@@ -66,4 +65,4 @@ def test_two_processes_recording_at_once_lose_nothing(sweep, tmp_path):
     assert len(table.rows) == 2 * RUNS_PER_WRITER and {row[1] for row in table.rows} == {"ok"}
     by_run = {row[0]: row for row in table.rows}
     assert by_run[f"a_0003-{3:012x}"][2:] == (3, None) and by_run[f"b_0010-{10:012x}"][2:] == (None, 10)
-    shutil.rmtree(root)
+    assert not list(root.glob(".catalogue.sqlite.*"))  # the losing draft of the first creation is gone

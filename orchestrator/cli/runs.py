@@ -9,13 +9,16 @@ from __future__ import annotations
 import difflib
 import platform
 from pathlib import Path
-from typing import Any, List, Optional
+from typing import TYPE_CHECKING, Any, List, Optional
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
 from orchestrator.errors import GrainflowError, InputError
+
+if TYPE_CHECKING:  # the catalogue is imported by the commands: `grainflow --help` need not load it
+    from orchestrator.catalogue import RunTable
 
 runs_app = typer.Typer(
     help="The results catalogue: every run under a results root, with filters on any scene field "
@@ -50,11 +53,17 @@ def _cell(value: Any) -> str:
     return first if len(first) <= 60 else first[:57] + "..."
 
 
-def _print_table(labels: list[str], records: list[dict[str, Any]]) -> None:
-    table = Table(*labels, show_edge=False, header_style="bold", highlight=False)
+def _print_runs(table: "RunTable", as_json: bool) -> None:
+    """One JSON array of objects, or a table to read with the run count on stderr."""
+    records = list(table.records())
+    if as_json:
+        _print_json(records)
+        return
+    shown = Table(*table.labels, show_edge=False, header_style="bold", highlight=False)
     for record in records:
-        table.add_row(*(_cell(record[label]) for label in labels))
-    Console(soft_wrap=False, width=max(200, Console().width)).print(table)
+        shown.add_row(*(_cell(record[label]) for label in table.labels))
+    Console(soft_wrap=False, width=max(200, Console().width)).print(shown)
+    Console(stderr=True).print(f"{len(records)} run(s)", highlight=False)
 
 
 def _split(columns: Optional[str]) -> Optional[list[str]]:
@@ -72,11 +81,7 @@ def list_runs(root: Path = RootArgument, as_json: bool = JsonOption) -> None:
     except GrainflowError as exc:
         _report_error(exc, as_json)
         return
-    records = list(table.records())
-    if as_json:
-        _print_json(records)
-    else:
-        _print_table(table.labels, records)
+    _print_runs(table, as_json)
 
 
 @runs_app.command()
@@ -114,12 +119,7 @@ def query(
     except GrainflowError as exc:
         _report_error(exc, as_json)
         return
-    records = list(table.records())
-    if as_json:
-        _print_json(records)
-    else:
-        _print_table(table.labels, records)
-        Console(stderr=True).print(f"{len(records)} run(s)", highlight=False)
+    _print_runs(table, as_json)
 
 
 class _AnyField(dict):

@@ -9,11 +9,15 @@ import subprocess
 import sys
 import time
 from contextlib import closing
+from pathlib import Path
+
+import tomli_w
 
 from orchestrator.catalogue import find
 from orchestrator.catalogue.index import catalogue_path
+from orchestrator.study import load_study, run_study
 
-from .conftest import REPO
+from .conftest import COUETTE, REPO
 
 RUNS_PER_WRITER = 150
 
@@ -66,3 +70,18 @@ def test_two_processes_recording_at_once_lose_nothing(sweep, tmp_path):
     by_run = {row[0]: row for row in table.rows}
     assert by_run[f"a_0003-{3:012x}"][2:] == (3, None) and by_run[f"b_0010-{10:012x}"][2:] == (None, 10)
     assert not list(root.glob(".catalogue.sqlite.*"))  # the losing draft of the first creation is gone
+
+
+def test_a_study_on_a_process_pool_catalogues_every_run(tmp_path):
+    study_file = tmp_path / "study.toml"
+    study_file.write_text(tomli_w.dumps({
+        "name": "u0_sweep", "scene": str(COUETTE),
+        "sweep": {"geometry.plate_velocity": [0.05, 0.1, 0.15, 0.2]},
+        "executor": {"kind": "local", "workers": 2},
+    }))
+    study, scenes = load_study(study_file)
+    result = run_study(study, scenes, tmp_path / "results")
+    table = find(tmp_path / "results", fields=["run", "status", "geometry.plate_velocity", "alpha"])
+    assert sorted(table.rows) == sorted(
+        (Path(r["run_dir"]).name, "ok", r["geometry.plate_velocity"], r["alpha"]) for r in result.rows)
+    assert len(table.rows) == 4  # the study folder (results/studies/) is not a run

@@ -51,7 +51,8 @@ def catalogue_path(root: str | Path) -> Path:
 
 
 def quote(name: str) -> str:
-    """A column name as an SQL identifier (names come from run files, never from a filter)."""
+    """``name`` as an SQL identifier, escaped (field names a user types are first checked against
+    the catalogue's columns: see table.field_table)."""
     return '"' + name.replace('"', '""') + '"'
 
 

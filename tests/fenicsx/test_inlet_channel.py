@@ -164,7 +164,7 @@ def test_newton_divergence_is_a_solver_error_with_history(run_scene, tmp_path) -
     with pytest.raises(SolverError, match="time step 1/") as info:
         run_scene(inlet_scene("channel_fenicsx", geometry={"inflow_velocity": 4.0}, duration=0.4))
     assert "|F|" in info.value.log_tail
-    run_dir = next((tmp_path / "results").iterdir())
+    run_dir = next(p for p in (tmp_path / "results").iterdir() if p.is_dir())  # not catalogue.sqlite
     assert not (run_dir / "profile.csv").exists()
 
 

@@ -57,7 +57,7 @@ def test_failure_is_a_solver_error_with_history_and_no_profile(run_scene, tmp_pa
     with pytest.raises(SolverError) as info:
         run_scene(scene)
     assert "|F|" in info.value.log_tail
-    run_dir = next((tmp_path / "results").iterdir())
+    run_dir = next(p for p in (tmp_path / "results").iterdir() if p.is_dir())  # not catalogue.sqlite
     assert not (run_dir / "profile.csv").exists()
     assert json.loads((run_dir / "manifest.json").read_text())["status"] == "failed"
 

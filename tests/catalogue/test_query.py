@@ -18,6 +18,11 @@ def test_values_become_parameters_and_names_the_callers_expressions():
     assert condition.fields == ["engine", "material.friction", "status"]
 
 
+def test_booleans_are_the_integers_sqlite_stores_them_as():
+    condition = compile_where("engine != TRUE or engine IN (false, 2.5e3, 'x')", FIELDS)
+    assert condition.sql == '(("engine" != ?) OR ("engine" IN (?, ?, ?)))' and condition.params == [1, 0, 2500.0, "x"]
+
+
 def test_text_that_looks_like_sql_stays_a_value():
     condition = compile_where("engine = 'x'' or 1=1; drop table runs; --'", FIELDS)
     assert condition.sql == '("engine" = ?)' and condition.params == ["x' or 1=1; drop table runs; --"]

@@ -7,13 +7,12 @@ filter, field or run name (see docs/catalogue.md for the filter language).
 from __future__ import annotations
 
 import difflib
+import json
 import platform
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, List, Optional
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from orchestrator.errors import GrainflowError, InputError
 
@@ -57,13 +56,18 @@ def _print_runs(table: "RunTable", as_json: bool) -> None:
     """One JSON array of objects, or a table to read with the run count on stderr."""
     records = list(table.records())
     if as_json:
-        _print_json(records)
+        # one run a line: valid JSON that reads well, and written by json's C encoder (with indent=
+        # json falls back to its Python encoder, ten times slower on 10 000 runs)
+        lines = ",\n".join(json.dumps(r, sort_keys=True, default=str, allow_nan=False) for r in records)
+        typer.echo(f"[\n{lines}\n]" if records else "[]")
         return
-    shown = Table(*table.labels, show_edge=False, header_style="bold", highlight=False)
-    for record in records:
-        shown.add_row(*(_cell(record[label]) for label in table.labels))
-    Console(soft_wrap=False, width=max(200, Console().width)).print(shown)
-    Console(stderr=True).print(f"{len(records)} run(s)", highlight=False)
+    # plain aligned columns: rich's Table takes seconds to lay out thousands of rows
+    cells = [table.labels] + [[_cell(record[label]) for label in table.labels] for record in records]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(table.labels))]
+    lines = ["  ".join(text.ljust(width) for text, width in zip(row, widths)).rstrip() for row in cells]
+    lines.insert(1, "  ".join("-" * width for width in widths))
+    typer.echo("\n".join(lines))
+    typer.echo(f"{len(records)} run(s)", err=True)
 
 
 def _split(columns: Optional[str]) -> Optional[list[str]]:

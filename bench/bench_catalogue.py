@@ -102,9 +102,11 @@ def main() -> None:
             rows.append((f"API   {where} ({count} runs, every field)", best(lambda: find(big, where), 5), 0.5))
         env = {**os.environ, "PYTHONPATH": str(REPO), "CI": "1"}
         for where in queries[:2]:
-            command = [sys.executable, "-m", "orchestrator.cli.main", "runs", "query", str(big), "--where", where, "--json"]
-            rows.append((f"CLI   runs query --where \"{where}\" --json (incl. Python start)",
-                         best(lambda: subprocess.run(command, env=env, check=True, capture_output=True), 3), 0.5))
+            for output in ("--json", "(table)"):
+                command = [sys.executable, "-m", "orchestrator.cli.main", "runs", "query", str(big), "--where", where,
+                           *([output] if output.startswith("--") else [])]
+                rows.append((f"CLI   runs query --where \"{where}\" {output} (incl. Python start)",
+                             best(lambda: subprocess.run(command, env=env, check=True, capture_output=True), 3), 0.5))
         command = [sys.executable, "-c", "import orchestrator.cli"]
         rows.append(("CLI   start-up alone: python -c 'import orchestrator.cli'",
                      best(lambda: subprocess.run(command, env=env, check=True), 3), None))

@@ -16,7 +16,7 @@ import json
 import os
 import tomllib
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Optional
+from typing import Any, Callable, Iterator, Mapping, Optional
 
 SCENE_FILE = "scene.toml"
 MANIFEST_FILE = "manifest.json"
@@ -110,7 +110,7 @@ def _manifest_columns(manifest: Mapping[str, Any]) -> dict[str, Scalar]:
     return columns
 
 
-def _read(path: Path, parse: Any) -> dict[str, Any]:
+def _read(path: Path, parse: Callable[[str], Any]) -> dict[str, Any]:
     try:
         data = parse(path.read_text(encoding="utf-8"))
     except (FileNotFoundError, ValueError, UnicodeDecodeError):  # TOML and JSON errors are ValueErrors

@@ -143,6 +143,7 @@ def show(
 ) -> None:
     """Every field of one run, read from its folder: run facts, scene, metrics, versions."""
     from orchestrator.catalogue.row import read_row
+    from orchestrator.catalogue.table import default_fields
     from orchestrator.io.rundir import classify_status
 
     try:
@@ -152,8 +153,8 @@ def show(
         return
     row = read_row(folder)
     manifest_facts = {"status": row.pop("recorded_status", None), "host": row.get("host"), "pid": row.get("pid")}
-    record = {"run": row.pop("run"), "folder": str(folder), "status": classify_status(manifest_facts, platform.node()),
-              **row}
+    record = {"run": row.pop("run"), "folder": str(folder), "status": classify_status(manifest_facts, platform.node())}
+    record.update((name, row[name]) for name in default_fields(list(row)) if name in row)
     if as_json:
         _print_json(record)
         return

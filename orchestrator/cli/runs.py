@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING, Any, List, Optional
 
 import typer
 
-from orchestrator.errors import GrainflowError, InputError
+from orchestrator.cli.output import emit_json, err, reported_errors, show_progress
+from orchestrator.errors import InputError
 
 if TYPE_CHECKING:  # the catalogue is imported by the commands: `grainflow --help` need not load it
     from orchestrator.catalogue import RunTable
@@ -28,18 +29,6 @@ runs_app = typer.Typer(
 
 RootArgument = typer.Argument(Path("results"), help="Results root folder (holds the run folders).")
 JsonOption = typer.Option(False, "--json", help="Print one JSON value on stdout (for scripts).")
-
-
-def _report_error(exc: GrainflowError, as_json: bool) -> None:
-    from orchestrator.cli import _fail  # the app's one error path; imported late: cli imports us
-
-    _fail(exc, as_json)
-
-
-def _print_json(value: Any) -> None:
-    from orchestrator.cli import _emit_json
-
-    _emit_json(value)
 
 
 def _cell(value: Any) -> str:
@@ -80,11 +69,8 @@ def list_runs(root: Path = RootArgument, as_json: bool = JsonOption) -> None:
     from orchestrator.catalogue import find
     from orchestrator.catalogue.table import SUMMARY_FIELDS
 
-    try:
+    with reported_errors(as_json):
         table = find(root, fields=SUMMARY_FIELDS)
-    except GrainflowError as exc:
-        _report_error(exc, as_json)
-        return
     _print_runs(table, as_json)
 
 
@@ -111,7 +97,7 @@ def query(
     from orchestrator.catalogue.query import compile_where
 
     fields = _split(columns)
-    try:
+    with reported_errors(as_json):
         if fields is None and not (as_json or csv_file or parquet_file):
             used = compile_where(where, _AnyField()).fields if where else []
             fields = list(dict.fromkeys(["run", "engine", "status", *used]))
@@ -120,9 +106,6 @@ def query(
             write_csv(table, csv_file)
         if parquet_file:
             write_parquet(table, parquet_file)
-    except GrainflowError as exc:
-        _report_error(exc, as_json)
-        return
     _print_runs(table, as_json)
 
 
@@ -146,17 +129,14 @@ def show(
     from orchestrator.catalogue.table import default_fields
     from orchestrator.io.rundir import classify_status
 
-    try:
+    with reported_errors(as_json):
         folder = _find_run(run, root)
-    except GrainflowError as exc:
-        _report_error(exc, as_json)
-        return
     row = read_row(folder)
     manifest_facts = {"status": row.pop("recorded_status", None), "host": row.get("host"), "pid": row.get("pid")}
     record = {"run": row.pop("run"), "folder": str(folder), "status": classify_status(manifest_facts, platform.node())}
     record.update((name, row[name]) for name in default_fields(list(row)) if name in row)
     if as_json:
-        _print_json(record)
+        emit_json(record)
         return
     width = max(map(len, record))
     for key, value in record.items():
@@ -196,21 +176,17 @@ def reindex(
     from rich.progress import track
 
     from orchestrator.catalogue import reindex as rebuild
-    from orchestrator.cli import err, show_progress
 
     def progress(folders: List[Path]) -> Any:
         return track(folders, description="indexing", console=err, transient=True)
 
-    try:
+    with reported_errors(as_json):
         if not root.is_dir():
             raise InputError(f"results root {root}: not a folder")
         summary = rebuild(root, full=full, progress=progress if show_progress() and not as_json else None)
-    except GrainflowError as exc:
-        _report_error(exc, as_json)
-        return
     facts = {"recorded": summary.recorded, "unchanged": summary.unchanged, "removed": summary.removed}
     if as_json:
-        _print_json({"status": "ok", "catalogue": str(root / "catalogue.sqlite"), **facts})
+        emit_json({"status": "ok", "catalogue": str(root / "catalogue.sqlite"), **facts})
     else:
         typer.echo(f"{root / 'catalogue.sqlite'}: {summary.recorded} run(s) recorded, "
                    f"{summary.unchanged} unchanged, {summary.removed} removed")

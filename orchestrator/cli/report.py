@@ -16,10 +16,13 @@ def report(
     as_json: bool = JsonOption,
 ) -> None:
     """Compare runs in an HTML page: metrics table, overlaid profiles against theory, figures."""
+    from orchestrator.catalogue import CATALOGUE_FILE
     from orchestrator.report import build_report
 
+    # `results/*` also names the root's catalogue (and its -wal/-shm files while it is open)
+    run_dirs = [path for path in run_dirs if not path.name.startswith(CATALOGUE_FILE)]
     with reported_errors(as_json):
-        page = build_report(list(run_dirs), out)
+        page = build_report(run_dirs, out)
     if as_json:
         emit_json({"status": "ok", "report": str(page)})
     else:

@@ -141,3 +141,11 @@ def test_runs_is_a_command_of_grainflow(tmp_path):
     res = grainflow("runs", "--help", cwd=tmp_path)
     assert res.returncode == 0 and all(cmd in res.stdout for cmd in ("list", "show", "query", "reindex"))
     assert GRAINFLOW[-1] == "orchestrator.cli.main"
+
+
+def test_report_of_a_results_glob_leaves_the_catalogue_out(sweep, tmp_path):
+    assert catalogue_path(sweep).is_file()
+    everything = sorted(str(p) for p in sweep.iterdir())  # what the shell makes of results/*
+    res = grainflow("report", *everything, "--out", str(tmp_path / "report"), "--json", cwd=sweep)
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "report" / "index.html").is_file()

@@ -175,7 +175,7 @@ def reindex(
     """Rebuild ROOT/catalogue.sqlite from the run folders (they are the truth); drop runs whose folder is gone."""
     from rich.progress import track
 
-    from orchestrator.catalogue import reindex as rebuild
+    from orchestrator.catalogue import catalogue_path, reindex as rebuild
 
     def progress(folders: List[Path]) -> Any:
         return track(folders, description="indexing", console=err, transient=True)
@@ -186,7 +186,7 @@ def reindex(
         summary = rebuild(root, full=full, progress=progress if show_progress() and not as_json else None)
     facts = {"recorded": summary.recorded, "unchanged": summary.unchanged, "removed": summary.removed}
     if as_json:
-        emit_json({"status": "ok", "catalogue": str(root / "catalogue.sqlite"), **facts})
+        emit_json({"status": "ok", "catalogue": str(catalogue_path(root)), **facts})
     else:
-        typer.echo(f"{root / 'catalogue.sqlite'}: {summary.recorded} run(s) recorded, "
+        typer.echo(f"{catalogue_path(root)}: {summary.recorded} run(s) recorded, "
                    f"{summary.unchanged} unchanged, {summary.removed} removed")

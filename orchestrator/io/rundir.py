@@ -76,6 +76,11 @@ def classify_status(
         ``platform.node()`` of the caller.
     pid_alive
         Liveness probe for a PID on this host (:func:`process_alive`).
+
+    Returns
+    -------
+    str
+        One of ``STATUS_OK``, ``STATUS_FAILED``, ``STATUS_RUNNING``, ``STATUS_INTERRUPTED``.
     """
     status = manifest.get("status")
     if status in (STATUS_OK, STATUS_FAILED):

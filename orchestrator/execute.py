@@ -5,7 +5,13 @@ same layout and every failure the same shape: status ``failed`` with the error i
 and whatever the engine completed left on disk. That includes being stopped: Ctrl-C, and SIGTERM
 or SIGHUP (a ``kill``, a closed terminal, a batch scheduler), which raise :class:`RunTerminated`
 while the engine runs. A ``kill -9`` cannot be caught; the solver processes still die with
-grainflow (:mod:`orchestrator.engines.launch`).
+grainflow (:mod:`orchestrator.engines.launch`), and the run reads ``interrupted``
+(:func:`orchestrator.io.rundir.classify_status`: dead PID or stale heartbeat), which a rerun
+says before running it again.
+
+Two processes running the same scene into one results folder do not both write it: the run
+folder is locked (:meth:`RunDirectory.locked`), the second waits for the first, then reuses its
+result, or runs it again if it did not end ``ok``, and says which (stderr and ``RunResult.note``).
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import os
 import platform
 import resource
 import signal
+import sys
 import threading
 import time
 import traceback
@@ -27,7 +34,9 @@ from orchestrator.catalogue import try_record
 from orchestrator.engines import Engine, RunOptions, get_engine
 from orchestrator.environment import manifest_versions
 from orchestrator.errors import GrainflowError, SolverError
-from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, STATUS_RUNNING, RunDirectory, utc_now
+from orchestrator.io.rundir import (
+    STATUS_FAILED, STATUS_INTERRUPTED, STATUS_OK, STATUS_RUNNING, RunDirectory, utc_now,
+)
 from orchestrator.scene import Scene
 
 DEFAULT_RESULTS_ROOT = Path("results")
@@ -68,15 +77,23 @@ def stop_signals_raise() -> Iterator[None]:
 
 @dataclass(frozen=True)
 class RunResult:
-    """Where a run lives, how it ended and its metrics."""
+    """Where a run lives, how it ended and its metrics; ``note`` says how it came about when that
+    was not a plain run or reuse (waited for a concurrent run, reran an interrupted one)."""
 
     run_dir: Path
     status: str
     metrics: dict[str, Any]
     cached: bool = False
+    note: Optional[str] = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {**self.metrics, "run_dir": str(self.run_dir), "status": self.status, "cached": self.cached}
+        facts = {"run_dir": str(self.run_dir), "status": self.status, "cached": self.cached}
+        return {**self.metrics, **facts, **({"note": self.note} if self.note else {})}
+
+
+def notice(message: str) -> None:
+    """Tell the person at the terminal (stderr) what grainflow decided: waiting, reusing, rerunning."""
+    print(f"grainflow: {message}", file=sys.stderr, flush=True)
 
 
 def _cpu_seconds() -> float:
@@ -103,8 +120,29 @@ def execute(
     run = RunDirectory(results_root, scene)
     if run.is_complete() and not force:
         return RunResult(run.path, STATUS_OK, run.read_metrics() or {}, cached=True)
+    with run.locked(on_wait=notice) as waited:
+        if waited and run.is_complete():  # the run we waited for did it: its result is current
+            note = f"waited for a concurrent run of {run.path.name}; reused its result"
+            notice(note)
+            return RunResult(run.path, STATUS_OK, run.read_metrics() or {}, cached=True, note=note)
+        # we hold the lock, so a manifest still "running" was left by a process that is gone
+        previous = run.status()
+        previous = STATUS_INTERRUPTED if previous == STATUS_RUNNING else previous
+        note = None
+        if waited:
+            note = f"waited for a concurrent run of {run.path.name}, which ended {previous}: running it again"
+        elif previous == STATUS_INTERRUPTED:
+            note = f"the earlier run of {run.path.name} was interrupted: running it again"
+        if note:
+            notice(note)
+        return _run_locked(scene, run, engine, options, previous, note)
 
-    run.path.mkdir(parents=True, exist_ok=True)
+
+def _run_locked(
+    scene: Scene, run: RunDirectory, engine: Engine, options: RunOptions,
+    previous: Optional[str], note: Optional[str],
+) -> RunResult:
+    """The run itself, the run folder's lock held: manifest ``running``, engine, metrics, final manifest."""
     run.metrics_path.unlink(missing_ok=True)  # metrics of an older attempt must not look current
     run.write_scene()
     # probing the solvers' versions runs two subprocesses: overlap it with the run itself
@@ -114,12 +152,14 @@ def execute(
         "scene_name": scene.name,
         "engine": scene.engine,
         "host": platform.node(),
-        "pid": os.getpid(),  # with host: a run left "running" by a dead process reads "interrupted"
+        "pid": os.getpid(),  # with host and the heartbeat: a run left "running" reads "interrupted"
         "platform": platform.platform(),
         "np": options.np,
         "start_time": utc_now(),
         "status": STATUS_RUNNING,
     }
+    if previous is not None:
+        manifest["previous_status"] = previous
     run.write_manifest(manifest)
     try_record(run.path)
     wall0, cpu0 = time.perf_counter(), _cpu_seconds()
@@ -138,7 +178,7 @@ def execute(
         try_record(run.path)
 
     try:
-        with stop_signals_raise():
+        with run.heartbeat(), stop_signals_raise():
             metrics = engine.run(scene, run, options)
     except GrainflowError as exc:  # RunTerminated included
         finish(STATUS_FAILED, str(exc))
@@ -151,4 +191,4 @@ def execute(
         raise SolverError(f"engine '{scene.engine}' crashed: {type(exc).__name__}: {exc}") from exc
     run.write_metrics(metrics)
     finish(STATUS_OK)
-    return RunResult(run.path, STATUS_OK, metrics)
+    return RunResult(run.path, STATUS_OK, metrics, note=note)

@@ -5,6 +5,8 @@ Layout::
     <name>-<hash>/
         scene.toml       normalised scene (defaults filled in)
         manifest.json    versions, host, times, status ok/failed/running and the error
+        heartbeat        while running: the time of the last sign of life (see classify_status)
+        .lock            flock'ed by the process running it (see RunDirectory.locked)
         metrics.json     summary numbers of the run
         tables/          CSV tables
         figures/         PNG figures
@@ -16,11 +18,16 @@ Every file is written atomically, so a file that exists is complete.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
+import fcntl
 import json
 import os
+import platform
+import threading
+import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, Optional
 
 from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
 from orchestrator.scene import Scene, run_directory_name, scene_hash, scene_to_toml
@@ -33,6 +40,17 @@ STATUS_OK = "ok"
 STATUS_FAILED = "failed"
 #: not written by anyone: a manifest still ``running`` whose process is gone (see classify_status)
 STATUS_INTERRUPTED = "interrupted"
+
+MANIFEST_FILE = "manifest.json"
+HEARTBEAT_FILE = "heartbeat"
+LOCK_FILE = ".lock"
+
+#: [s] how often a running run rewrites its heartbeat file
+HEARTBEAT_INTERVAL = 10.0
+#: [s] a heartbeat older than this means the run is gone: twelve missed beats, so that a loaded
+#: machine or a stalled network file system does not make a live run look dead, while a run of
+#: another host (whose PID cannot be probed) is called interrupted within two minutes
+HEARTBEAT_STALE_AFTER = 120.0
 
 
 def utc_now() -> str:
@@ -58,15 +76,25 @@ def process_alive(pid: int) -> bool:
 
 
 def classify_status(
-    manifest: Mapping[str, Any], this_host: str, pid_alive: Callable[[int], bool] = process_alive
+    manifest: Mapping[str, Any],
+    this_host: str,
+    pid_alive: Callable[[int], bool] = process_alive,
+    heartbeat: Optional[float] = None,
+    now: Optional[float] = None,
 ) -> str:
     """How a run stands: ``ok``, ``failed``, ``running`` or ``interrupted``.
 
     A manifest left at ``running`` by a process that died without writing its end (``kill -9``,
-    power loss) is ``interrupted`` when it names this host and a PID that ``pid_alive`` says is
-    gone. A run on another host, or from before PIDs were recorded, cannot be checked and stays
-    ``running``. A PID reused by a later process makes a dead run look alive: never the reverse.
-    A manifest with no known status is ``failed``: it is not a result to trust.
+    power loss) is ``interrupted`` when
+
+    * its heartbeat is older than :data:`HEARTBEAT_STALE_AFTER`: this holds on any host, and
+      also when the PID was reused by a later process; or
+    * it names this host and a PID that ``pid_alive`` says is gone (no need to wait for the
+      heartbeat to age).
+
+    A run with a fresh heartbeat on another host, or with neither heartbeat nor PID (written by
+    an older grainflow), cannot be judged and stays ``running``. A manifest with no known status
+    is ``failed``: it is not a result to trust.
 
     Parameters
     ----------
@@ -76,6 +104,11 @@ def classify_status(
         ``platform.node()`` of the caller.
     pid_alive
         Liveness probe for a PID on this host (:func:`process_alive`).
+    heartbeat
+        The run's last heartbeat [s since the epoch] (:meth:`RunDirectory.read_heartbeat`), or
+        None if it has none.
+    now
+        The current time [s since the epoch]; default ``time.time()``.
 
     Returns
     -------
@@ -85,10 +118,48 @@ def classify_status(
     status = manifest.get("status")
     if status in (STATUS_OK, STATUS_FAILED):
         return status
+    if status != STATUS_RUNNING:
+        return STATUS_FAILED
+    if heartbeat is not None and (time.time() if now is None else now) - heartbeat > HEARTBEAT_STALE_AFTER:
+        return STATUS_INTERRUPTED
     pid = manifest.get("pid")
-    if status == STATUS_RUNNING and manifest.get("host") == this_host and isinstance(pid, int):
-        return STATUS_RUNNING if pid_alive(pid) else STATUS_INTERRUPTED
-    return STATUS_RUNNING if status == STATUS_RUNNING else STATUS_FAILED
+    if manifest.get("host") == this_host and isinstance(pid, int) and not pid_alive(pid):
+        return STATUS_INTERRUPTED
+    return STATUS_RUNNING
+
+
+def run_status(folder: str | Path) -> Optional[str]:
+    """:func:`classify_status` of the run folder ``folder``, as of now, from this host.
+
+    Parameters
+    ----------
+    folder
+        A run folder.
+
+    Returns
+    -------
+    str or None
+        The status; None if the folder has no readable manifest.
+    """
+    folder = Path(folder)
+    manifest = _read_json(folder / MANIFEST_FILE)
+    if manifest is None:
+        return None
+    return classify_status(manifest, platform.node(), heartbeat=_read_heartbeat(folder / HEARTBEAT_FILE))
+
+
+def _read_json(path: Path) -> Optional[dict[str, Any]]:
+    try:
+        return json.loads(path.read_text())
+    except (FileNotFoundError, NotADirectoryError, json.JSONDecodeError):
+        return None
+
+
+def _read_heartbeat(path: Path) -> Optional[float]:
+    try:
+        return float(path.read_text())
+    except (FileNotFoundError, NotADirectoryError, ValueError):
+        return None
 
 
 class RunDirectory:
@@ -102,7 +173,11 @@ class RunDirectory:
     # paths ---------------------------------------------------------------------------------
     @property
     def manifest_path(self) -> Path:
-        return self.path / "manifest.json"
+        return self.path / MANIFEST_FILE
+
+    @property
+    def heartbeat_path(self) -> Path:
+        return self.path / HEARTBEAT_FILE
 
     @property
     def metrics_path(self) -> Path:
@@ -240,10 +315,7 @@ class RunDirectory:
         dict or None
             None when there is none (or it is not JSON).
         """
-        try:
-            return json.loads(self.manifest_path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            return None
+        return _read_json(self.manifest_path)
 
     def read_metrics(self) -> Optional[dict[str, Any]]:
         """The run's metrics.
@@ -253,10 +325,21 @@ class RunDirectory:
         dict or None
             None when there are none (or they are not JSON).
         """
-        try:
-            return json.loads(self.metrics_path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            return None
+        return _read_json(self.metrics_path)
+
+    def read_heartbeat(self) -> Optional[float]:
+        """The run's last heartbeat.
+
+        Returns
+        -------
+        float or None
+            Seconds since the epoch; None when the run has none.
+        """
+        return _read_heartbeat(self.heartbeat_path)
+
+    def status(self) -> Optional[str]:
+        """:func:`run_status` of this run (None before it has a manifest)."""
+        return run_status(self.path)
 
     def is_complete(self) -> bool:
         """Whether the run finished successfully and its metrics are on disk.
@@ -268,3 +351,77 @@ class RunDirectory:
         """
         manifest = self.read_manifest()
         return bool(manifest and manifest.get("status") == STATUS_OK and self.read_metrics() is not None)
+
+    # liveness and exclusion -----------------------------------------------------------------
+    def write_heartbeat(self) -> Path:
+        """Write the current time [s since the epoch] into the heartbeat file (atomically).
+
+        Returns
+        -------
+        Path
+            The heartbeat file.
+        """
+        return atomic_write_text(self.heartbeat_path, f"{time.time():.3f}\n")
+
+    @contextlib.contextmanager
+    def heartbeat(self, interval: Optional[float] = None) -> Iterator[None]:
+        """Refresh the heartbeat every ``interval`` seconds from a daemon thread while inside.
+
+        The heartbeat is its own file, so it never races a manifest write; on leaving, the thread
+        has stopped (joined) and the file is removed before the caller writes the final manifest.
+
+        Parameters
+        ----------
+        interval
+            Seconds between beats; default :data:`HEARTBEAT_INTERVAL` (read at the call).
+        """
+        interval = HEARTBEAT_INTERVAL if interval is None else interval
+        stop = threading.Event()
+
+        def beat() -> None:
+            while not stop.wait(interval):
+                with contextlib.suppress(OSError):  # a full disk must not kill the run
+                    self.write_heartbeat()
+
+        self.write_heartbeat()
+        thread = threading.Thread(target=beat, name=f"heartbeat {self.path.name}", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            thread.join()
+            self.heartbeat_path.unlink(missing_ok=True)
+
+    @contextlib.contextmanager
+    def locked(self, on_wait: Callable[[str], None] = lambda message: None) -> Iterator[bool]:
+        """Hold an exclusive ``flock`` on the run's lock file while inside.
+
+        A second process running the same scene into the same results folder blocks here until
+        the first is done (the kernel drops the lock when its holder exits, ``kill -9`` included).
+
+        Parameters
+        ----------
+        on_wait
+            Called once with a message naming the holder if the lock is busy, before waiting.
+
+        Yields
+        ------
+        bool
+            Whether this process had to wait for another one.
+        """
+        self.path.mkdir(parents=True, exist_ok=True)
+        with open(self.path / LOCK_FILE, "a+") as handle:
+            waited = False
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                waited = True
+                manifest = self.read_manifest() or {}
+                on_wait(f"{self.path.name} is being run by PID {manifest.get('pid', '?')} on "
+                        f"{manifest.get('host', '?')}: waiting for it to finish")
+                fcntl.flock(handle, fcntl.LOCK_EX)
+            try:
+                yield waited
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)

@@ -11,6 +11,7 @@ from typing import Any, Optional
 import pandas as pd
 
 from orchestrator.errors import InputError
+from orchestrator.io.rundir import run_status
 from orchestrator.scene import Scene, scene_from_dict
 
 
@@ -44,6 +45,8 @@ def read_run(path: str | Path) -> RunRecord:
         manifest = json.loads((path / "manifest.json").read_text())
     except FileNotFoundError as exc:
         raise InputError(f"{path}: not a grainflow run directory ({exc.filename} missing)") from None
+    # a manifest left "running" by a dead process is reported as what it is: interrupted
+    manifest["status"] = run_status(path) or manifest.get("status")
     metrics_file = path / "metrics.json"
     metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {}
     profile_file = path / "profile.csv"

@@ -26,6 +26,7 @@ FRESH, STALE = NOW - 5.0, NOW - HEARTBEAT_STALE_AFTER - 1.0
 
 _RUN = """
 import sys
+from orchestrator.io import rundir
 rundir.HEARTBEAT_INTERVAL = 0.2  # beats the test can watch
 from orchestrator.execute import execute
 from orchestrator.scene import load_scene

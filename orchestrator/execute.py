@@ -35,7 +35,7 @@ from orchestrator.engines import Engine, RunOptions, get_engine
 from orchestrator.environment import manifest_versions
 from orchestrator.errors import GrainflowError, SolverError
 from orchestrator.io.rundir import (
-    STATUS_FAILED, STATUS_INTERRUPTED, STATUS_OK, STATUS_RUNNING, RunDirectory, utc_now,
+    STATUS_FAILED, STATUS_INTERRUPTED, STATUS_OK, STATUS_RUNNING, RunDirectory, null_non_finite, utc_now,
 )
 from orchestrator.scene import Scene
 
@@ -189,6 +189,15 @@ def _run_locked(
     except Exception as exc:  # an engine bug: record it, then let it surface
         finish(STATUS_FAILED, "".join(traceback.format_exception(exc)))
         raise SolverError(f"engine '{scene.engine}' crashed: {type(exc).__name__}: {exc}") from exc
-    run.write_metrics(metrics)
+    metrics, non_finite = null_non_finite(metrics)
+    if non_finite:
+        metrics["non_finite_metrics"] = non_finite
+        notice(f"{run.path.name}: metric(s) {', '.join(non_finite)} not finite (NaN or infinite): "
+               "written as null")
+    try:
+        run.write_metrics(metrics)
+    except Exception as exc:  # e.g. a type JSON cannot hold: the manifest must still end
+        finish(STATUS_FAILED, f"metrics could not be written: {type(exc).__name__}: {exc}")
+        raise SolverError(f"engine '{scene.engine}' returned metrics that cannot be written: {exc}") from exc
     finish(STATUS_OK)
     return RunResult(run.path, STATUS_OK, metrics, note=note)

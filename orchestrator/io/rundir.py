@@ -22,6 +22,7 @@ import contextlib
 import datetime as _dt
 import fcntl
 import json
+import math
 import os
 import platform
 import threading
@@ -160,6 +161,40 @@ def _read_heartbeat(path: Path) -> Optional[float]:
         return float(path.read_text())
     except (FileNotFoundError, NotADirectoryError, ValueError):
         return None
+
+
+def null_non_finite(metrics: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """``metrics`` with every NaN or infinite number (in lists and tables too) replaced by None.
+
+    JSON has no NaN; a metric that is not a number (a fit on a degenerate profile, a relative
+    error against a zero reference) is written as ``null``, named, and never fails the write.
+
+    Parameters
+    ----------
+    metrics
+        Name → number, string, list or table, as an engine returned them (numpy values allowed).
+
+    Returns
+    -------
+    (dict, list of str)
+        The cleaned metrics, and the names of those that held a non-finite number, sorted.
+    """
+    found: set[str] = set()
+
+    def clean(value: Any, name: str) -> Any:
+        if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):  # numpy scalars, arrays
+            value = value.tolist()
+        if isinstance(value, float) and not math.isfinite(value):
+            found.add(name)
+            return None
+        if isinstance(value, (list, tuple)):
+            return [clean(item, name) for item in value]
+        if isinstance(value, Mapping):
+            return {key: clean(item, name) for key, item in value.items()}
+        return value
+
+    cleaned = {name: clean(value, name) for name, value in metrics.items()}
+    return cleaned, sorted(found)
 
 
 class RunDirectory:

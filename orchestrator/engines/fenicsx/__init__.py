@@ -59,7 +59,7 @@ class FenicsxEngine:
         from orchestrator.engines.fenicsx.driver import run_scene
 
         options.progress(0.0, "solving")
-        metrics = run_scene(scene, run)
+        metrics = run_scene(scene, run, wall_time_limit=options.wall_time_limit)
         options.progress(1.0, "done")
         return metrics
 

@@ -20,6 +20,7 @@ from petsc4py import PETSc
 from orchestrator.engines.fenicsx import compat, forms
 from orchestrator.engines.fenicsx.fields import FieldWriter, gather_values
 from orchestrator.engines.fenicsx.solver import ContinuationResult, NonlinearProblem, continuation
+from orchestrator.engines.fenicsx.walltime import UNLIMITED, WallClock
 
 #: points of the sampled profile (profile.csv, errors, yield detection)
 PROFILE_POINTS = 2001
@@ -149,8 +150,10 @@ def _gather_samples(function: Any, y: np.ndarray, comm: MPI.Comm) -> np.ndarray:
 
 
 def solve(case: Channel1D, comm: MPI.Comm = MPI.COMM_WORLD,
-          fields_path: Optional[str] = None) -> Channel1DResult:
+          fields_path: Optional[str] = None, clock: WallClock = UNLIMITED) -> Channel1DResult:
     """Continuation from ``case.start`` down to ``case.closure.delta``; then sample u*, γ̇* and τ*.
+
+    ``clock`` bounds the wall time (checked between continuation levels).
 
     With ``fields_path``, u*, |γ̇*|, I and η* are written there as XDMF (P1, for ParaView).
     """
@@ -160,7 +163,7 @@ def solve(case: Channel1D, comm: MPI.Comm = MPI.COMM_WORLD,
         system.delta.value = value
 
     history = continuation(system.problem, set_delta, case.start, case.closure.delta,
-                           factor=case.factor, rtol=case.rtol, max_it=case.max_iterations)
+                           factor=case.factor, rtol=case.rtol, max_it=case.max_iterations, clock=clock)
     w = system.problem.w
     uh = w.sub(0).collapse() if case.mixed else w
     if isinstance(uh, tuple):  # 0.5 returns (function, map) for sub-spaces of spaces

@@ -29,6 +29,7 @@ from petsc4py import PETSc
 from orchestrator.engines.fenicsx import compat, forms
 from orchestrator.engines.fenicsx.fields import FieldWriter, gather_values
 from orchestrator.engines.fenicsx.solver import ContinuationResult, NonlinearProblem, continuation
+from orchestrator.engines.fenicsx.walltime import UNLIMITED, WallClock, WallTimeExceeded
 from orchestrator.errors import SolverError
 
 #: sample points across the channel (profile.csv, errors, flatness)
@@ -197,7 +198,7 @@ def _profile(velocity: Any, x: float, y: np.ndarray, comm: MPI.Comm) -> np.ndarr
     return gather_values(velocity, points, comm)[:, 0]
 
 
-def _step(system: _Discretised, case: Channel2D, first: bool) -> ContinuationResult:
+def _step(system: _Discretised, case: Channel2D, first: bool, clock: WallClock) -> ContinuationResult:
     """One backward-Euler step. The first starts from rest, so it goes down the regularisation
     from ``case.start``. Later steps try the target directly from the previous state, and go
     down from ``case.start`` only if that fails (a yield surface moved across a cell)."""
@@ -208,12 +209,14 @@ def _step(system: _Discretised, case: Channel2D, first: bool) -> ContinuationRes
 
     def down_from(start: float) -> ContinuationResult:
         return continuation(system.problem, set_delta, start, target, factor=case.factor,
-                            rtol=case.rtol, max_it=case.max_iterations)
+                            rtol=case.rtol, max_it=case.max_iterations, clock=clock)
 
     if first or case.start <= target:
         return down_from(case.start)
     try:
         return down_from(target)
+    except WallTimeExceeded:
+        raise
     except SolverError:
         return down_from(case.start)
 
@@ -224,8 +227,10 @@ def _target(case: Channel2D) -> float:
 
 
 def solve(case: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
-          fields_path: Optional[str] = None) -> Channel2DResult:
+          fields_path: Optional[str] = None, clock: WallClock = UNLIMITED) -> Channel2DResult:
     """March ``case.steps`` backward-Euler steps from rest; sample the profiles at the end.
+
+    ``clock`` bounds the wall time: past it, :class:`WallTimeExceeded` names the time steps done.
 
     With ``fields_path``, u*, p*, |γ̇*|, I (µ(I)) and η* go to an XDMF time series every
     ``output_every`` steps (time in s). A failed step raises :class:`SolverError` naming the step;
@@ -247,7 +252,13 @@ def solve(case: Channel2D, comm: MPI.Comm = MPI.COMM_WORLD,
                 compat.set_dirichlet_values(compat.petsc_vector(w), system.problem.bcs)
                 w.x.scatter_forward()
             try:
-                history = _step(system, case, first=step == 1)
+                history = _step(system, case, first=step == 1, clock=clock)
+            except WallTimeExceeded as exc:
+                done = step - 1
+                raise WallTimeExceeded(f"{str(exc).split('; completed:')[0]}; completed: {done} of {case.steps} "
+                                       f"time steps (t = {done * case.dt * case.time_scale:.4g} s)"
+                                       + ("; fields of earlier output times are in the fields file"
+                                          if writer is not None else "")) from None
             except SolverError as exc:
                 raise SolverError(f"time step {step}/{case.steps} (t = {step * case.dt * case.time_scale:.4g} s): "
                                   f"{str(exc).split(chr(10))[0]}", log_tail=exc.log_tail) from None

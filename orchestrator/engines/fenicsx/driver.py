@@ -15,6 +15,7 @@ from mpi4py import MPI
 
 from orchestrator.analysis import channel
 from orchestrator.engines.fenicsx import cases, channel1d, channel2d
+from orchestrator.engines.fenicsx.walltime import WallClock
 from orchestrator.figures import profile_figure
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.errors import SolverError
@@ -23,11 +24,17 @@ from orchestrator.scene.derived import channel_groups, semi_analytic_reference
 from orchestrator.theory.channel import ChannelReference
 
 
-def run_scene(scene: Scene, run: RunDirectory, comm: MPI.Comm = MPI.COMM_WORLD) -> dict[str, Any]:
-    """Solve ``scene`` and write its outputs into ``run``; return the metrics."""
+def run_scene(scene: Scene, run: RunDirectory, comm: MPI.Comm = MPI.COMM_WORLD,
+              wall_time_limit: Optional[float] = None) -> dict[str, Any]:
+    """Solve ``scene`` and write its outputs into ``run``; return the metrics.
+
+    ``wall_time_limit`` [s] (default ``numerics.wall_time_limit``) stops the solve with a
+    :class:`~orchestrator.engines.fenicsx.walltime.WallTimeExceeded` naming what was completed.
+    """
+    clock = WallClock(wall_time_limit or scene.numerics.wall_time_limit)
     if scene.geometry.flow == "inlet":
-        return _run_inlet(scene, run, comm)
-    return _run_1d(scene, run, comm)
+        return _run_inlet(scene, run, comm, clock)
+    return _run_1d(scene, run, comm, clock)
 
 
 def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[str]:
@@ -41,10 +48,11 @@ def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[st
     return str(run.work / "fields.xdmf")
 
 
-def _timed_solve(solve: Any, case: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:
-    """``solve(case, comm, fields_path=...)`` and its wall time [s]."""
+def _timed_solve(solve: Any, case: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm,
+                 clock: WallClock) -> tuple[Any, float]:
+    """``solve(case, comm, fields_path=..., clock=clock)`` and its wall time [s]."""
     t0 = time.perf_counter()
-    result = solve(case, comm, fields_path=_fields_path(scene, run, comm))
+    result = solve(case, comm, fields_path=_fields_path(scene, run, comm), clock=clock)
     return result, time.perf_counter() - t0
 
 
@@ -73,9 +81,9 @@ def solver_metrics(history: Any, wall: float, comm: MPI.Comm) -> dict[str, Any]:
     }
 
 
-def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
+def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm, clock: WallClock) -> dict[str, Any]:
     case = cases.channel_1d(scene)
-    result, wall = _timed_solve(channel1d.solve, case, scene, run, comm)
+    result, wall = _timed_solve(channel1d.solve, case, scene, run, comm, clock)
     _require_finite("the converged solution", result.u, result.shear_rate)
 
     groups = channel_groups(scene)
@@ -140,10 +148,10 @@ def _poiseuille_metrics(result: channel1d.Channel1DResult, reference: ChannelRef
     return metrics
 
 
-def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
+def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm, clock: WallClock) -> dict[str, Any]:
     """The 2-D inlet channel: time loop, outlet profile (profile.csv, figure), balances."""
     case = cases.channel_2d(scene)
-    result, wall = _timed_solve(channel2d.solve, case, scene, run, comm)
+    result, wall = _timed_solve(channel2d.solve, case, scene, run, comm, clock)
     _require_finite("the outlet profile", result.u_outlet, result.u_probe)
     num = scene.numerics
     metrics: dict[str, Any] = {

@@ -19,6 +19,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from orchestrator.engines.fenicsx import compat
+from orchestrator.engines.fenicsx.walltime import UNLIMITED, WallClock
 from orchestrator.errors import SolverError
 
 _COUNTER = itertools.count()
@@ -194,20 +195,26 @@ def _restore_state(w: Any, saved: np.ndarray) -> None:
 def continuation(problem: NonlinearProblem, set_delta: Callable[[float], None], start: float,
                  target: float, *, factor: float, rtol: float, max_it: int,
                  intermediate_rtol: float = 1e-8, min_factor: float = 1.05,
-                 picard_iterations: int = 50) -> ContinuationResult:
+                 picard_iterations: int = 50, clock: WallClock = UNLIMITED) -> ContinuationResult:
     """Solve for δ = start, start/f, …, target (``set_delta`` sets δ in the forms); f shrinks (f → sqrt f) after a failure.
 
     Each level starts from the previous converged state. A level Newton cannot solve gets one
     Picard rescue (Kačanov steps, then Newton again) before the step is shortened. Intermediate
     levels are solved to ``intermediate_rtol`` (they only provide starting points), the target
     to ``rtol`` (or accepted stalled below ``intermediate_rtol``, see :func:`snes_solve`).
-    Raises :class:`SolverError` with the residual history when f < ``min_factor``.
+    Raises :class:`SolverError` with the residual history when f < ``min_factor``, and
+    :class:`~orchestrator.engines.fenicsx.walltime.WallTimeExceeded` before a level once
+    ``clock`` has run out (naming the last level reached).
     """
     set_delta(start)
     f_ref = problem.reference_residual()
     records: list[SolveRecord] = []
     current, reached, saved = start, None, _copy_state(problem.w)
+    comm = problem.w.function_space.mesh.comm
     while True:
+        clock.check(comm, lambda: f"{sum(r.converged for r in records)} continuation level(s), "
+                                  f"regularisation reached {reached if reached is not None else 'none'} "
+                                  f"of target {target:.3g}")
         set_delta(current)
         final = current <= target
         tol = (rtol if final else max(rtol, intermediate_rtol)) * f_ref

@@ -12,6 +12,7 @@ PETSc vector of a Function              ``u.vector``                            
 interpolation points                    ``V.element.interpolation_points()``    property
 bounding-box tree, point collisions     ``BoundingBoxTree``, ``compute_collisions``  ``bb_tree``, ``compute_collisions_points``
 ``apply_lifting``/``set_bc`` keyword    ``scale``                               ``alpha`` (called positionally here)
+JIT settings (cache folder, timeout)    ``jit.get_parameters()``                ``jit.get_options()``
 ======================================  ======================================  ==================
 
 Tested for real on both: Debian 12 (dolfinx 0.5.2) and a Debian 13 chroot (python3-dolfinx
@@ -26,6 +27,7 @@ The petsc4py SNES is driven directly (not ``dolfinx.nls``), so the solver does n
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, Sequence
 
 import dolfinx
@@ -40,6 +42,16 @@ MODERN = VERSION >= (0, 8)
 
 #: One element: (family, degree, shape) with shape () for scalars, (gdim,) for vectors.
 ElementSpec = tuple[str, int, tuple[int, ...]]
+
+
+def jit_settings() -> tuple[Path, float]:
+    """DOLFINx's JIT cache folder and its wait timeout [s], as in effect: the defaults
+    (``$XDG_CACHE_HOME/fenics``, 10 s) unless the user's ``dolfinx_jit_*.json`` file sets them."""
+    import dolfinx.jit
+
+    get = getattr(dolfinx.jit, "get_options", None) or dolfinx.jit.get_parameters
+    settings = get()
+    return Path(str(settings["cache_dir"])).expanduser(), float(settings["timeout"])
 
 
 def _ufl_element(cell_name: str, spec: ElementSpec) -> Any:

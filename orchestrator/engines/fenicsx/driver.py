@@ -14,7 +14,7 @@ import pandas as pd
 from mpi4py import MPI
 
 from orchestrator.analysis import channel
-from orchestrator.engines.fenicsx import cases, channel1d, channel2d
+from orchestrator.engines.fenicsx import cases, channel1d, channel2d, compat, jitcache
 from orchestrator.engines.fenicsx.walltime import WallClock
 from orchestrator.figures import profile_figure
 from orchestrator.io.rundir import RunDirectory
@@ -30,11 +30,22 @@ def run_scene(scene: Scene, run: RunDirectory, comm: MPI.Comm = MPI.COMM_WORLD,
 
     ``wall_time_limit`` [s] (default ``numerics.wall_time_limit``) stops the solve with a
     :class:`~orchestrator.engines.fenicsx.walltime.WallTimeExceeded` naming what was completed.
+    Stale JIT compile locks are removed first (:mod:`.jitcache`); a compile lock waited on in
+    vain is removed and raised as a :class:`SolverError` that says so.
     """
     clock = WallClock(wall_time_limit or scene.numerics.wall_time_limit)
-    if scene.geometry.flow == "inlet":
-        return _run_inlet(scene, run, comm, clock)
-    return _run_1d(scene, run, comm, clock)
+    cache_dir, timeout = compat.jit_settings()
+    if comm.rank == 0:  # rank 0 compiles for all under MPI
+        jitcache.remove_stale_locks(cache_dir)
+    comm.barrier()
+    try:
+        if scene.geometry.flow == "inlet":
+            return _run_inlet(scene, run, comm, clock)
+        return _run_1d(scene, run, comm, clock)
+    except (TimeoutError, RuntimeError) as exc:
+        if not jitcache.is_jit_timeout(exc):
+            raise
+        raise jitcache.timeout_error(exc, cache_dir, timeout) from None
 
 
 def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Optional
 
 import typer
 
@@ -13,6 +14,8 @@ from orchestrator.cli.output import JsonOption, ProgressBar, emit_json, err, rep
 def study(
     study_file: Path = typer.Argument(..., help="Study TOML file (see workflows/studies/)."),
     out: Path = typer.Option(Path("results"), "--out", "-o", help="Results root folder."),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", min=1, max=4096, help="Parallel runs (overrides the study's executor.workers)."),
     as_json: bool = JsonOption,
 ) -> None:
     """Run a parameter sweep of one scene (every run validated first); completed runs are reused.
@@ -20,10 +23,14 @@ def study(
     The study folder OUT/studies/<name>-<hash>/ holds study.json, table.csv and, when the study
     names a [fit], the fitted law with its uncertainties and a figure. Exit 1 if any run failed.
     """
-    from orchestrator.study import load_study, run_study
+    from orchestrator.study import count_reused, load_study, run_study
 
     with reported_errors(as_json):
         definition, scenes = load_study(study_file)
+        if workers is not None:
+            definition = definition.with_workers(workers)
+        reused = count_reused(scenes, out)
+        err.print(f"{definition.name}: {reused} reused, {len(scenes) - reused} to run")
         if show_progress() and not as_json:
             with ProgressBar(definition.name) as bar:
                 result = run_study(

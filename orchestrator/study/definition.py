@@ -18,6 +18,10 @@ Example (``workflows/studies/orifice_sweep.toml``)::
 
     [fit]                                    # optional: a law fitted to the study's metrics
     law = "beverloo"
+
+    retries = 1                              # reruns of a run that failed transiently (killed,
+                                             # timed out, interrupted); never of bad input or a
+                                             # solver error, which a rerun repeats
 """
 
 from __future__ import annotations
@@ -93,6 +97,8 @@ class Study(_Strict):
     sweep: Sweep = Sweep()
     executor: Executor = Executor()
     fit: Optional[Fit] = None
+    retries: bounded_integer(0, 10) = Field(
+        1, description="reruns of a run that failed transiently (killed, timed out, interrupted)")
 
     @model_validator(mode="after")
     def _zip_lengths(self) -> "Study":
@@ -101,6 +107,30 @@ class Study(_Strict):
             lengths = ", ".join(f"{k}: {len(v)}" for k, v in params.items())
             raise ValueError(f"sweep: mode = 'zip' needs lists of equal length (got {lengths})")
         return self
+
+    def with_workers(self, workers: int) -> "Study":
+        """This study with ``executor.workers`` replaced (``grainflow study --workers``), validated.
+
+        Parameters
+        ----------
+        workers
+            Parallel runs, 1 to 4096.
+
+        Returns
+        -------
+        Study
+            A copy; the study folder is unchanged (it depends on the runs only).
+
+        Raises
+        ------
+        InputError
+            For a number of workers out of range.
+        """
+        try:
+            executor = Executor.model_validate({**self.executor.model_dump(), "workers": workers})
+        except ValidationError as exc:
+            raise InputError(f"--workers {workers}: {exc.errors()[0]['msg']}") from None
+        return self.model_copy(update={"executor": executor})
 
     def points(self) -> list[dict[str, Any]]:
         """The runs of the study.

@@ -1,8 +1,10 @@
 """Run a study's scenes on a local process pool or a dask.distributed cluster.
 
 Each run goes through :func:`orchestrator.execute.execute`, so runs already complete in the
-results store are reused (a study can be resumed), and a failed run is recorded without stopping
-the others. The study's own folder holds ``study.json`` (every run: parameters, status, metrics or
+results store are reused (a study can be resumed: :func:`count_reused` says how many before it
+starts), and a failed run is recorded without stopping the others. A run that failed
+transiently (:func:`is_transient`: killed, timed out, interrupted) is run again up to the
+study's ``retries`` times; bad input and solver errors are not, as a rerun repeats them. The study's own folder holds ``study.json`` (every run: parameters, status, metrics or
 error, run directory) and ``table.csv`` (one row per run), written atomically after each run.
 """
 
@@ -10,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import multiprocessing
+import re
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,14 +21,21 @@ from typing import Any, Callable, Iterable, Optional
 import pandas as pd
 
 from orchestrator.engines import RunOptions
-from orchestrator.errors import GrainflowError
-from orchestrator.execute import execute
+from orchestrator.errors import GrainflowError, InputError
+from orchestrator.execute import RunTerminated, execute
+from orchestrator.io.rundir import RunDirectory
 from orchestrator.io.atomic import atomic_write_json, atomic_write_text
 from orchestrator.scene import Scene, scene_hash
 from orchestrator.study.definition import Study
 
 #: called after each run with (runs done, runs in all, the finished row)
 StudyProgress = Callable[[int, int, dict[str, Any]], None]
+
+#: first lines of solver errors that another attempt may not meet: the process was killed (out of
+#: memory, a node lost), a wall-clock limit ran out on a loaded machine, a compile lock was stale
+TRANSIENT_FAILURES = re.compile(
+    r"killed by signal|wall-clock limit|wall_time_limit = |JIT compilation timed out|interrupted|"
+    r"exited with code (?:137|143)\b", re.I)
 
 
 @dataclass
@@ -35,6 +45,7 @@ class StudyResult:
     path: Path
     rows: list[dict[str, Any]] = field(default_factory=list)
     fit: Optional[dict[str, Any]] = None
+    n_reused: int = 0  # runs complete in the store before the study started
 
     @property
     def failed(self) -> list[dict[str, Any]]:
@@ -60,11 +71,14 @@ class StudyResult:
         Returns
         -------
         dict
-            ``study_dir``, every run's row, the numbers of successful and failed runs, and the fit.
+            ``study_dir``, every run's row, the numbers of reused, run, successful and failed
+            runs, and the fit.
         """
         return {
             "study_dir": str(self.path),
             "runs": self.rows,
+            "n_reused": self.n_reused,
+            "n_to_run": len(self.rows) - self.n_reused,
             "n_ok": len(self.rows) - len(self.failed),
             "n_failed": len(self.failed),
             "fit": self.fit,
@@ -92,8 +106,47 @@ def study_directory(study: Study, scenes: Iterable[Scene], results_root: Path) -
     return Path(results_root) / "studies" / f"{study.name}-{digest}"
 
 
-def run_one(scene: Scene, results_root: str, np: int, point: dict[str, Any]) -> dict[str, Any]:
-    """Execute one scene of a study and return its row.
+def count_reused(scenes: Iterable[Scene], results_root: str | Path) -> int:
+    """How many of ``scenes`` are complete in ``results_root`` (reused, not run, by a study).
+
+    Parameters
+    ----------
+    scenes
+        The study's validated scenes.
+    results_root
+        The results store.
+
+    Returns
+    -------
+    int
+        The number of complete runs among them.
+    """
+    return sum(RunDirectory(results_root, scene).is_complete() for scene in scenes)
+
+
+def is_transient(exc: GrainflowError) -> bool:
+    """Whether another attempt of the run may succeed: a solver killed, timed out or interrupted.
+
+    Bad input (:class:`InputError`) and grainflow itself being stopped (:class:`RunTerminated`)
+    never are; nor is any other solver error, which the same scene and seed repeat.
+
+    Parameters
+    ----------
+    exc
+        The run's error.
+
+    Returns
+    -------
+    bool
+        True if the first line of the message matches :data:`TRANSIENT_FAILURES`.
+    """
+    if isinstance(exc, (InputError, RunTerminated)):
+        return False
+    return bool(TRANSIENT_FAILURES.search(str(exc).splitlines()[0] if str(exc) else ""))
+
+
+def run_one(scene: Scene, results_root: str, np: int, point: dict[str, Any], retries: int = 0) -> dict[str, Any]:
+    """Execute one scene of a study, again after a transient failure, and return its row.
 
     Parameters
     ----------
@@ -105,21 +158,32 @@ def run_one(scene: Scene, results_root: str, np: int, point: dict[str, Any]) -> 
         MPI ranks.
     point : dict
         The run's swept values, copied into the row.
+    retries : int
+        Further attempts after a transient failure (:func:`is_transient`).
 
     Returns
     -------
     dict
-        The point, the metrics, ``status``, ``run_dir`` and ``cached``; a failed run has status
-        ``failed`` and the first line of its error (a solver failure never raises here).
+        The point, the metrics, ``status``, ``run_dir``, ``cached`` and ``attempts``; a failed run
+        has status ``failed``, the first line of its error and ``failure`` = ``transient`` or
+        ``deterministic`` (a solver failure never raises here).
     """
     row: dict[str, Any] = {**point}
-    try:
-        result = execute(scene, results_root, RunOptions(np=np))
-    except GrainflowError as exc:
-        row.update(status="failed", error=str(exc).splitlines()[0], run_dir=None)
-        return row
+    for attempt in range(1, retries + 2):
+        try:
+            result = execute(scene, results_root, RunOptions(np=np))
+        except GrainflowError as exc:
+            transient = is_transient(exc)
+            row.update(status="failed", error=str(exc).splitlines()[0], run_dir=None, attempts=attempt,
+                       failure="transient" if transient else "deterministic")
+            if transient and attempt <= retries:
+                continue
+            return row
+        break
+    for stale in ("error", "failure"):
+        row.pop(stale, None)
     row.update(result.metrics)
-    row.update(status=result.status, run_dir=str(result.run_dir), cached=result.cached)
+    row.update(status=result.status, run_dir=str(result.run_dir), cached=result.cached, attempts=attempt)
     return row
 
 
@@ -148,7 +212,7 @@ def run_study(
         The folder, one row per run and the fit.
     """
     root = Path(results_root)
-    result = StudyResult(study_directory(study, scenes, root))
+    result = StudyResult(study_directory(study, scenes, root), n_reused=count_reused(scenes, root))
     result.path.mkdir(parents=True, exist_ok=True)
     points = study.points()
     rows: list[Optional[dict[str, Any]]] = [None] * len(scenes)
@@ -165,13 +229,13 @@ def run_study(
         _run_dask(study, scenes, points, str(root), record)
     elif ex.workers == 1:
         for i, scene in enumerate(scenes):
-            record(i, run_one(scene, str(root), ex.np, points[i]))
+            record(i, run_one(scene, str(root), ex.np, points[i], study.retries))
     else:
         # forkserver: forking this process itself would copy its threads' locks (Python 3.12+ warns)
         context = multiprocessing.get_context("forkserver")
         with ProcessPoolExecutor(max_workers=ex.workers, mp_context=context) as pool:
             futures: dict[Future, int] = {
-                pool.submit(run_one, scene, str(root), ex.np, points[i]): i
+                pool.submit(run_one, scene, str(root), ex.np, points[i], study.retries): i
                 for i, scene in enumerate(scenes)
             }
             for future in as_completed(futures):
@@ -206,7 +270,7 @@ def _run_dask(
     client = Client(ex.address or cluster)
     try:
         futures = {
-            client.submit(run_one, scene, root, ex.np, points[i], pure=False): i
+            client.submit(run_one, scene, root, ex.np, points[i], study.retries, pure=False): i
             for i, scene in enumerate(scenes)
         }
         for future in dask_completed(futures):

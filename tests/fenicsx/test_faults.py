@@ -110,3 +110,29 @@ def test_a_stale_jit_lock_of_a_real_form_is_removed_and_explained(tmp_path) -> N
     assert all(lock.name in recovered.stderr for lock in locks)
     assert json.loads(recovered.stdout)["status"] == "ok"
     assert not [lock for lock in locks if lock.exists() and not (lock.parent / (lock.name + ".cached")).exists()]
+
+
+def _study(tmp_path: Path, scene: str, overrides: list[str], retries: int) -> tuple:
+    from orchestrator.study import load_study
+
+    path = tmp_path / "study.toml"
+    path.write_text(f'name = "retries"\nscene = "{SCENES / scene}"\nset = {json.dumps(overrides)}\n'
+                    f'retries = {retries}\n')
+    return load_study(path)
+
+
+def test_a_study_retries_a_timed_out_run_but_not_a_solver_error(tmp_path) -> None:
+    from orchestrator.study import run_study
+
+    # transient: a wall-clock limit (on a loaded machine another attempt may fit); retried
+    study, scenes = _study(tmp_path, "couette_fenicsx.toml", ["numerics.wall_time_limit=0.001"], retries=2)
+    (row,) = run_study(study, scenes, tmp_path / "results").rows
+    assert row["status"] == "failed" and row["failure"] == "transient" and row["attempts"] == 3
+    assert "wall_time_limit" in row["error"]
+
+    # deterministic: ρU²/P0 = 24 switched on at once, the first step's line search fails, every time
+    study, scenes = _study(tmp_path, "channel_fenicsx.toml",
+                           ["geometry.inflow_velocity=4.0", "numerics.duration=0.4"], retries=2)
+    (row,) = run_study(study, scenes, tmp_path / "results").rows
+    assert row["status"] == "failed" and row["failure"] == "deterministic" and row["attempts"] == 1
+    assert "time step 1/" in row["error"]

@@ -134,3 +134,41 @@ def test_a_second_process_reruns_what_the_first_failed(tmp_path):
     manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["status"] == "ok" and manifest["pid"] == second.pid
     assert manifest["previous_status"] == "failed"
+
+
+# ---- studies: what a rerun reuses, --workers ------------------------------------------------------
+def _grainflow(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "CI": "1", "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli.main", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def _study_file(tmp_path: Path, workers: int = 1) -> Path:
+    path = tmp_path / "study.toml"
+    path.write_text(f'name = "velocities"\nscene = "{COUETTE}"\n'
+                    f'[sweep]\n"geometry.plate_velocity" = [0.05, 0.1, 0.2]\n'
+                    f'[executor]\nworkers = {workers}\n')
+    return path
+
+
+def test_a_study_rerun_says_how_many_runs_it_reuses_and_workers_override_the_file(tmp_path):
+    study, out = _study_file(tmp_path), tmp_path / "results"
+    first = _grainflow("study", str(study), "--out", str(out), "--json", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert "velocities: 0 reused, 3 to run" in first.stderr
+    assert (json.loads(first.stdout)["n_reused"], json.loads(first.stdout)["n_to_run"]) == (0, 3)
+
+    (one_run,) = [Path(r["run_dir"]) for r in json.loads(first.stdout)["runs"]
+                  if r["geometry.plate_velocity"] == 0.1]
+    (one_run / "metrics.json").unlink()  # no longer complete: that run is to run again
+    again = _grainflow("study", str(study), "--out", str(out), "--workers", "2", "--json", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert "velocities: 2 reused, 1 to run" in again.stderr
+    summary = json.loads(again.stdout)
+    assert (summary["n_reused"], summary["n_to_run"], summary["n_ok"]) == (2, 1, 3)
+    assert sorted(r["cached"] for r in summary["runs"]) == [False, True, True]
+    written = json.loads((Path(summary["study_dir"]) / "study.json").read_text())
+    assert written["study"]["executor"]["workers"] == 2  # the flag, not the file's 1
+
+    refused = _grainflow("study", str(study), "--out", str(out), "--workers", "0", cwd=tmp_path)
+    assert refused.returncode == 2 and "--workers" in refused.stderr

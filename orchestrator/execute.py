@@ -17,6 +17,7 @@ result, or runs it again if it did not end ``ok``, and says which (stderr and ``
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import platform
 import resource
@@ -135,6 +136,8 @@ def execute(
             note = f"the earlier run of {run.path.name} was interrupted: running it again"
         if note:
             notice(note)
+        if previous == STATUS_INTERRUPTED and not force:  # an engine with checkpoints continues
+            options = dataclasses.replace(options, resume=True)
         return _run_locked(scene, run, engine, options, previous, note)
 
 
@@ -189,6 +192,8 @@ def _run_locked(
     except Exception as exc:  # an engine bug: record it, then let it surface
         finish(STATUS_FAILED, "".join(traceback.format_exception(exc)))
         raise SolverError(f"engine '{scene.engine}' crashed: {type(exc).__name__}: {exc}") from exc
+    if "resumed_from" in metrics:  # the engine continued the interrupted attempt from a checkpoint
+        manifest["resumed_from"] = metrics["resumed_from"]
     metrics, non_finite = null_non_finite(metrics)
     if non_finite:
         metrics["non_finite_metrics"] = non_finite

@@ -23,6 +23,7 @@ class RunOptions:
     np: int = 1
     progress: ProgressCallback = no_progress
     wall_time_limit: Optional[float] = None  # s; overrides numerics.wall_time_limit
+    resume: bool = False  # the run was interrupted: continue from its last checkpoint if it has one
 
 
 class Engine(Protocol):

@@ -296,6 +296,11 @@ class Numerics(_Strict):
     output_interval: Optional[_bounded(1e-9, 1e4, unit="s")] = Field(
         None, description="sampling interval of the requested outputs [s]; default: engine's"
     )
+    checkpoint_interval: Optional[_bounded(1e-6, 1e4, unit="s")] = Field(
+        None, description="DEM silo: simulated time between two restart files of the discharge [s] "
+        "(a rerun of an interrupted run resumes from the last); default: 4 per run, and about every "
+        "10 min of wall time at most"
+    )
     cells: bounded_integer(2, 100_000) = Field(64, description="FEM cells across H")
     cells_x: Optional[bounded_integer(1, 100_000)] = Field(
         None, description="FEM cells along the channel (2-D); default from the aspect ratio"

@@ -227,8 +227,8 @@ def test_deck_at_the_longest_duration_is_built_at_once_with_a_cycle_of_seeds():
     assert built, f"building the deck of a {longest:g} s discharge did not complete in 60 s"
     deck = built[0]
     seeds = deck.files["seeds.txt"].split()
-    cycles = int(re.search(r"^variable\s+cycle loop (\d+)$", deck.text, flags=re.M).group(1))
-    chunks = int(re.search(r"^variable\s+chunk loop (\d+)$", deck.text, flags=re.M).group(1))
+    cycles = int(re.search(r"^variable\s+cycle loop (?:\S+ )?(\d+)$", deck.text, flags=re.M).group(1))
+    chunks = int(re.search(r"^variable\s+chunk loop (?:\S+ )?(\d+)$", deck.text, flags=re.M).group(1))
     chunk_steps = deck.plan.chunk_steps
     assert len(seeds) == chunks <= RECYCLE_SEEDS and len(set(seeds)) == len(seeds)
     discharge = cycles * chunks * chunk_steps * deck.plan.time_step

@@ -7,18 +7,20 @@ LIGGGHTS's log file; ``tables/`` and ``figures/`` the analysis.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import math
 import shutil
+import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Optional
 
 from orchestrator.engines.base import RunOptions
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts import limits
-from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, SiloPlan, build_deck
+from orchestrator.engines.liggghts import checkpoint, limits
+from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, SiloPlan, build_deck, silo_settings
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
@@ -96,7 +98,15 @@ class LiggghtsEngine:
     def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
         np_ = 1 if isinstance(scene.geometry, CollisionGeometry) else options.np  # two grains: one rank
         deck, _ = self._write(scene, run.work, np_)
-        (run.work / DUMP_FILE).unlink(missing_ok=True)  # the follower must not read an older run's dump
+        resume = _resume_point(scene, run, np_) if options.resume else None
+        screen_path, deck_path, previous_screen = run.logs / "liggghts.screen", run.work / "in.liggghts", ""
+        if resume is None:
+            (run.work / DUMP_FILE).unlink(missing_ok=True)  # the follower must not read an older run's dump
+            (run.work / checkpoint.CHECKPOINTS_FILE).unlink(missing_ok=True)
+            checkpoint.remove_restarts(run.work)
+        else:
+            previous_screen = _prepare_resume(scene, run, np_, resume)
+            screen_path, deck_path = run.logs / "liggghts.resume.screen", run.work / checkpoint.RESUME_DECK
         limit = options.wall_time_limit or scene.numerics.wall_time_limit
         writer_done, cancelled = threading.Event(), threading.Event()
         # LIGGGHTS runs on its own core(s); another one imports the analysis stack and reduces
@@ -105,8 +115,8 @@ class LiggghtsEngine:
             live = background.submit(_analyse_while_running, scene, run, deck, writer_done, cancelled)
             try:
                 outcome = run_liggghts(
-                    run.work / "in.liggghts", run.work, np_, deck.plan.simulated_time, options.progress,
-                    limit, screen_path=run.logs / "liggghts.screen",
+                    deck_path, run.work, np_, deck.plan.simulated_time, options.progress,
+                    limit, screen_path=screen_path,
                 )
             except BaseException:
                 cancelled.set()
@@ -116,6 +126,9 @@ class LiggghtsEngine:
                 if (run.work / "log.liggghts").exists():
                     shutil.copyfile(run.work / "log.liggghts", run.logs / "log.liggghts")
             series = live.result()
+        # the markers of the filling and the opening are on the first attempt's screen
+        outcome = dataclasses.replace(outcome, screen=previous_screen + outcome.screen)
+        checkpoint.remove_restarts(run.work)  # they only serve to resume this discharge
         metrics: dict[str, Any] = {
             "engine": self.name,
             "np": np_,
@@ -130,7 +143,35 @@ class LiggghtsEngine:
             metrics.update(results.analyse_collision(scene, run))
         else:
             metrics.update(results.analyse_silo(scene, run, deck, outcome, series))
+        if resume is not None:
+            metrics["resumed_from"] = {"time": resume.time, "restart_file": resume.restart_file,
+                                       "cycle": resume.cycle, "chunk": resume.chunk}
         return metrics
+
+
+def _resume_point(scene: Scene, run: RunDirectory, np_: int) -> Optional[checkpoint.ResumePoint]:
+    """Where the interrupted discharge of ``run`` continues, if it wrote a checkpoint."""
+    if not isinstance(scene.geometry, SiloGeometry):
+        return None
+    last = checkpoint.last_checkpoint(run.work)
+    if last is None or not (run.logs / "liggghts.screen").exists():
+        return None
+    settings = silo_settings(scene, np_)
+    return checkpoint.resume_point(last, settings.seed_cycles, settings.cycle_chunks,
+                                   settings.common.contact.time_step)
+
+
+def _prepare_resume(scene: Scene, run: RunDirectory, np_: int, resume: checkpoint.ResumePoint) -> str:
+    """Write the resume deck, cut the flow table and the dump back to the checkpoint; the first
+    attempt's screen up to the checkpoint (its filling and opening markers)."""
+    work = run.work
+    step = int(resume.restart_file.split(".")[1])
+    build_deck(scene, np_, resume).write(work, checkpoint.RESUME_DECK)
+    rows = checkpoint.truncate_flow(work / "flow.txt", resume.time)
+    checkpoint.truncate_dump(work / DUMP_FILE, step, silo_settings(scene, np_).dump_every)
+    print(f"grainflow: resuming {run.path.name} from its checkpoint at t = {resume.time:g} s "
+          f"({resume.restart_file}; {rows} flow rows kept)", file=sys.stderr, flush=True)
+    return (run.logs / "liggghts.screen").read_text(encoding="utf-8", errors="replace")
 
 
 def _analyse_while_running(scene: Scene, run: RunDirectory, deck: Deck, writer_done: threading.Event,

@@ -1,0 +1,130 @@
+"""Checkpoints of a real LIGGGHTS silo discharge: a run whose grainflow process is SIGKILLed
+mid-discharge resumes from its last restart file, with a continuous flow series and the same Q."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.engines.liggghts.checkpoint import (
+    CHECKPOINTS_FILE, Checkpoint, checkpoint_chunks, resume_point, truncate_dump, truncate_flow,
+)
+from orchestrator.io.rundir import run_status
+from orchestrator.paths import SCENES
+
+from .conftest import requires_liggghts
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _grainflow_run(out: Path) -> subprocess.Popen:
+    env = {**os.environ, "CI": "1", "PYTHONPATH": str(REPO)}
+    return subprocess.Popen([sys.executable, "-m", "orchestrator.cli.main", "run", str(SCENES / "silo_small.toml"),
+                             "--out", str(out), "--json"], cwd=REPO, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _rows(path: Path) -> int:
+    try:
+        return sum(1 for line in path.read_text().splitlines() if line and not line.startswith("#"))
+    except FileNotFoundError:
+        return 0
+
+
+@requires_liggghts
+def test_a_silo_killed_mid_discharge_resumes_with_a_continuous_flow_and_the_same_q(tmp_path, silo_small_run):
+    uninterrupted, _ = silo_small_run
+    out = tmp_path / "results"
+    process = _grainflow_run(out)
+    try:
+        deadline = time.monotonic() + 600
+        # kill once a checkpoint is written and the flow table has gone on past it: those rows
+        # must be dropped and written again by the resumed run
+        while True:
+            assert process.poll() is None, f"the run ended before it was killed: {process.communicate()[1][-2000:]}"
+            assert time.monotonic() < deadline, "no checkpoint within 10 min"
+            found = list(out.glob("*/work/" + CHECKPOINTS_FILE))
+            if found and found[0].read_text().strip():
+                work = found[0].parent
+                rows_at_checkpoint = _rows(work / "flow.txt")
+                break
+            time.sleep(0.1)
+        while _rows(work / "flow.txt") < rows_at_checkpoint + 20:
+            assert process.poll() is None, "the discharge ended before it was killed"
+            time.sleep(0.05)
+    finally:
+        process.send_signal(signal.SIGKILL)  # grainflow itself: LIGGGHTS dies with it
+        process.communicate(timeout=60)
+    folder = work.parent
+    assert json.loads((folder / "manifest.json").read_text())["status"] == "running"
+    assert run_status(folder) == "interrupted"
+
+    resumed = _grainflow_run(out)
+    stdout, stderr = resumed.communicate(timeout=900)
+    assert resumed.returncode == 0, stderr[-3000:]
+    assert "interrupted: running it again" in stderr and "resuming" in stderr
+    result = json.loads(stdout)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["status"] == "ok" and manifest["previous_status"] == "interrupted"
+    assert manifest["resumed_from"] == result["resumed_from"] and result["resumed_from"]["time"] > 0
+    assert not list(work.glob("checkpoint.*.restart"))  # removed once the discharge is done
+
+    # the flow series: one row per flow interval, uniform, no gap and no duplicate; the count
+    # (which the restart file does not keep: grainflow carries it over) never goes back
+    flow = np.loadtxt(work / "flow.txt", comments="#", ndmin=2)
+    reference = np.loadtxt(uninterrupted.run_dir / "work" / "flow.txt", comments="#", ndmin=2)
+    assert flow.shape == reference.shape
+    np.testing.assert_allclose(flow[:, 0], reference[:, 0], rtol=1e-9)  # the same sample times
+    assert np.all(np.diff(flow[:, 1]) >= 0)
+    # before the checkpoint the two runs are the same run (same seed, same deck)
+    before = flow[:, 0] <= result["resumed_from"]["time"]
+    np.testing.assert_array_equal(flow[before, 1], reference[before, 1])
+
+    # Q: granular restarts are not bit-exact (LIGGGHTS evaluates the first forces with full-step
+    # velocities), so the resumed part is another realisation: the two estimates must agree within
+    # the 95 % interval of their difference, sqrt(ci1² + ci2²) (conservative: they share the
+    # discharge before the checkpoint)
+    q, ci = result["flow_rate_grains_per_s"], result["flow_rate_ci95"]
+    q_ref, ci_ref = uninterrupted.metrics["flow_rate_grains_per_s"], uninterrupted.metrics["flow_rate_ci95"]
+    assert abs(q - q_ref) <= math.hypot(ci, ci_ref), (q, ci, q_ref, ci_ref)
+
+
+def test_default_checkpoints_are_a_few_per_run_and_within_ten_minutes_of_wall_time():
+    # 100 chunks of 100 steps: four per run for a small silo ...
+    assert checkpoint_chunks(None, 1e-3, 100, 1_000, 100) == 25
+    # ... and every 6e8 particle-steps (10 min at the assumed 1e6/s) for a big one: 60 chunks of 1e7
+    assert checkpoint_chunks(None, 1e-3, 1000, 100_000, 100) == 60
+    assert checkpoint_chunks(0.05, 1e-3, 100, 1_000, 100) == 50  # the user's interval
+    assert checkpoint_chunks(1e-6, 1e-3, 100, 1_000, 100) == 1
+
+
+def test_resume_point_is_the_next_chunk_and_none_after_the_last():
+    ckpt = Checkpoint(cycle=1, chunk=10, step=5000, count=42, restart_file="checkpoint.5000.restart")
+    point = resume_point(ckpt, seed_cycles=2, cycle_chunks=10, time_step=1e-5)
+    assert (point.cycle, point.chunk, point.seed_file, point.count) == (2, 1, "seeds.txt", 42)
+    assert point.time == pytest.approx(0.05)
+    mid = resume_point(Checkpoint(1, 4, 2000, 0, "checkpoint.2000.restart"), 2, 10, 1e-5)
+    assert (mid.cycle, mid.chunk, mid.seed_file) == (1, 5, "seeds_resume.txt")
+    assert resume_point(Checkpoint(2, 10, 9000, 0, "x"), 2, 10, 1e-5) is None
+
+
+def test_truncation_keeps_what_precedes_the_checkpoint(tmp_path):
+    flow = tmp_path / "flow.txt"
+    flow.write_text("# time count\n0.1 1\n0.2 2\n0.3 3\n0.4 4")  # the last row cut by the kill
+    assert truncate_flow(flow, 0.2) == 2 and flow.read_text() == "# time count\n0.1 1\n0.2 2\n"
+    dump = tmp_path / "dump.grains"
+    snapshot = "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS x\n0.5\n"
+    dump.write_text("".join(snapshot.format(s) for s in (100, 200, 300)) + "ITEM: TIMESTEP\n4")
+    truncate_dump(dump, 250, every=100)  # 300 is written again by the resumed run
+    assert dump.read_text() == "".join(snapshot.format(s) for s in (100, 200))
+    truncate_dump(dump, 200, every=100)  # a snapshot at the checkpoint's step is rewritten too
+    assert dump.read_text() == snapshot.format(100)

@@ -245,7 +245,7 @@ def test_recycling_cycles_through_its_seeds_for_the_whole_duration(tmp_path, mon
     silo = scene("silo_small", "geometry.n_grains=600", "numerics.duration=0.03", "outputs=['flow_rate']")
     result = execute(silo, tmp_path)
     text = (result.run_dir / "work" / "in.liggghts").read_text()
-    cycles = int(re.search(r"^variable\s+cycle loop (\d+)$", text, flags=re.M).group(1))
+    cycles = int(re.search(r"^variable\s+cycle loop (?:\S+ )?(\d+)$", text, flags=re.M).group(1))
     assert cycles > 1 and len((result.run_dir / "work" / "seeds.txt").read_text().split()) == 4
     assert "grainflow: discharge done" in (result.run_dir / "logs" / "liggghts.screen").read_text()
     flow = pd.read_csv(result.run_dir / "tables" / "flow.csv")

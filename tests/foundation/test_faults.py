@@ -103,35 +103,35 @@ def test_a_killed_run_reads_interrupted_by_its_heartbeat_and_a_rerun_says_so(tmp
     assert read_run(folder).manifest["status"] == "ok"
 
 
-def test_a_second_process_waits_for_the_first_and_reuses_its_result(tmp_path):
-    root = tmp_path / "results"
-    first = _start(root, "slow", 3.0)
+def _race(root: Path, first_kind: str) -> tuple[subprocess.Popen, subprocess.Popen, tuple[str, str], str, dict]:
+    """A first run (``first_kind``, 3 s long) and, once it has started, a second of the same scene
+    into the same folder; both processes, the first's (stdout, stderr), the second's stderr and
+    (cached, note) line split, and the final manifest."""
+    first = _start(root, first_kind, 3.0)
     _wait_for(lambda: list(root.glob("*/started")), first, "start")
     second = _start(root, "slow", 0.0)
     out_second, err_second = second.communicate(timeout=120)
     out_first, err_first = first.communicate(timeout=120)
-    assert first.returncode == 0 and second.returncode == 0, (err_first, err_second)
-    assert out_first.strip() == "False|None"  # the first ran it
-    cached, note = out_second.strip().split("|")
-    assert cached == "True" and "reused its result" in note
-    assert f"being run by PID {first.pid}" in err_second and "waiting" in err_second
+    assert second.returncode == 0, (err_first, err_second)
     (folder,) = [p for p in root.iterdir() if p.is_dir()]
     manifest = json.loads((folder / "manifest.json").read_text())
+    return first, second, (out_first, err_first), err_second, {"second": out_second.strip().split("|"), **manifest}
+
+
+def test_a_second_process_waits_for_the_first_and_reuses_its_result(tmp_path):
+    first, _, (out_first, err_first), err_second, manifest = _race(tmp_path / "results", "slow")
+    assert first.returncode == 0 and out_first.strip() == "False|None", err_first  # the first ran it
+    cached, note = manifest["second"]
+    assert cached == "True" and "reused its result" in note
+    assert f"being run by PID {first.pid}" in err_second and "waiting" in err_second
     assert manifest["status"] == "ok" and manifest["pid"] == first.pid  # written by the first only
 
 
 def test_a_second_process_reruns_what_the_first_failed(tmp_path):
-    root = tmp_path / "results"
-    first = _start(root, "failing", 3.0)
-    _wait_for(lambda: list(root.glob("*/started")), first, "start")
-    second = _start(root, "slow", 0.0)
-    out_second, err_second = second.communicate(timeout=120)
-    first.communicate(timeout=120)
-    assert first.returncode != 0 and second.returncode == 0, err_second
-    cached, note = out_second.strip().split("|")
+    first, second, _, _, manifest = _race(tmp_path / "results", "failing")
+    assert first.returncode != 0
+    cached, note = manifest["second"]
     assert cached == "False" and "which ended failed: running it again" in note
-    (folder,) = [p for p in root.iterdir() if p.is_dir()]
-    manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["status"] == "ok" and manifest["pid"] == second.pid
     assert manifest["previous_status"] == "failed"
 

@@ -93,6 +93,9 @@ def test_a_killed_run_reads_interrupted_by_its_heartbeat_and_a_rerun_says_so(tmp
     # on this host the PID is dead: interrupted at once, in the report as in the run folder
     assert run.status() == "interrupted"
     assert read_run(folder).manifest["status"] == "interrupted"
+    page = _grainflow("report", str(folder), "--out", str(tmp_path / "report"), "--json", cwd=tmp_path)
+    assert page.returncode == 0, page.stderr
+    assert "interrupted" in Path(json.loads(page.stdout)["report"]).read_text()
 
     result = execute(load_scene(COUETTE), root)
     assert result.status == "ok" and not result.cached

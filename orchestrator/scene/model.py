@@ -298,8 +298,8 @@ class Numerics(_Strict):
     )
     checkpoint_interval: Optional[_bounded(1e-6, 1e4, unit="s")] = Field(
         None, description="DEM silo: simulated time between two restart files of the discharge [s] "
-        "(a rerun of an interrupted run resumes from the last); default: 4 per run, and about every "
-        "10 min of wall time at most"
+        "(a rerun of an interrupted run resumes from the last); default: the discharge in 4 parts; "
+        "one at least every 10 min of wall time in any case"
     )
     cells: bounded_integer(2, 100_000) = Field(64, description="FEM cells across H")
     cells_x: Optional[bounded_integer(1, 100_000)] = Field(

@@ -98,13 +98,32 @@ def test_a_silo_killed_mid_discharge_resumes_with_a_continuous_flow_and_the_same
     assert abs(q - q_ref) <= math.hypot(ci, ci_ref), (q, ci, q_ref, ci_ref)
 
 
-def test_default_checkpoints_are_a_few_per_run_and_within_ten_minutes_of_wall_time():
-    # 100 chunks of 100 steps: four per run for a small silo ...
-    assert checkpoint_chunks(None, 1e-3, 100, 1_000, 100) == 25
-    # ... and every 6e8 particle-steps (10 min at the assumed 1e6/s) for a big one: 60 chunks of 1e7
-    assert checkpoint_chunks(None, 1e-3, 1000, 100_000, 100) == 60
-    assert checkpoint_chunks(0.05, 1e-3, 100, 1_000, 100) == 50  # the user's interval
-    assert checkpoint_chunks(1e-6, 1e-3, 100, 1_000, 100) == 1
+def test_default_checkpoints_cut_the_discharge_in_four():
+    assert checkpoint_chunks(None, 1e-3, 100) == 25
+    assert checkpoint_chunks(None, 1e-3, 153) == 39  # the small silo: 3 checkpoints inside its 153 chunks
+    assert checkpoint_chunks(0.05, 1e-3, 100) == 50  # the user's interval
+    assert checkpoint_chunks(1e-6, 1e-3, 100) == 1
+
+
+@requires_liggghts
+def test_a_checkpoint_is_written_when_the_wall_clock_interval_has_passed(tmp_path, monkeypatch):
+    from orchestrator.engines.liggghts import checkpoint
+    from orchestrator.execute import execute
+    from orchestrator.scene import load_scene
+
+    # no checkpoint by simulated time (one every 1e4 s), one every 0.5 s of wall time on request
+    monkeypatch.setattr(checkpoint, "MAX_WALL_BETWEEN_CHECKPOINTS", 0.5)
+    scene = load_scene(SCENES / "silo_small.toml", ["geometry.n_grains=600", "numerics.duration=0.1",
+                                                     "outputs=['flow_rate']", "numerics.checkpoint_interval=1e4"])
+    start = time.monotonic()
+    result = execute(scene, tmp_path)
+    wall = time.monotonic() - start
+    lines = (result.run_dir / "work" / CHECKPOINTS_FILE).read_text().splitlines()
+    assert len(lines) >= 2, f"{len(lines)} checkpoint(s) in a run of {wall:.1f} s"
+    chunks = [int(line.split()[1]) for line in lines]
+    assert chunks == sorted(set(chunks))  # in order, never the same chunk twice
+    assert (result.run_dir / "work" / checkpoint.REQUEST_FILE).read_text() == checkpoint.NO_REQUEST
+    assert not list((result.run_dir / "work").glob("checkpoint.*.restart"))
 
 
 def test_resume_point_is_the_next_chunk_and_none_after_the_last():

@@ -4,6 +4,8 @@ During the discharge the deck writes a restart file every few recycling chunks
 (``write_restart checkpoint.<step>.restart``: grains, box, pair style and the contact history of
 pair and wall contacts, the state of the mass-flow counter and of the insertion fixes), then one
 line ``cycle chunk time step [count]`` in ``checkpoints.txt``: a line names a restart file that is complete.
+grainflow also asks for one when 10 minutes of wall time have passed since the last
+(:class:`WallClockRequests`).
 
 A rerun of an interrupted run (:func:`resume_point`) reads the last line, drops the rows of
 ``flow.txt`` and the snapshots of the particle dump written after it (the series stays
@@ -15,22 +17,28 @@ no fix in a restart file, only their state) and continues the discharge loop at 
 from __future__ import annotations
 
 import math
+import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
+
+from orchestrator.io.atomic import atomic_write_text
 
 CHECKPOINTS_FILE = "checkpoints.txt"
 RESTART_PATTERN = "checkpoint.*.restart"
 #: recycling seeds of the rest of the cycle a resumed discharge starts in
 RESUME_SEEDS_FILE = "seeds_resume.txt"
 RESUME_DECK = "in.resume.liggghts"
-#: default: this many checkpoints over the discharge ...
+#: default: the discharge in this many parts (a checkpoint between two) ...
 DEFAULT_CHECKPOINTS = 4
-#: ... and at least one every this many seconds of wall time [s] ...
+#: ... and, whatever the interval, one at least every this many seconds of wall time [s], on
+#: request of grainflow (:class:`WallClockRequests`): a killed thesis-size run loses 10 min at most
 MAX_WALL_BETWEEN_CHECKPOINTS = 600.0
-#: ... at this speed [particle-steps/s]: a quarter of the ~4e6 measured on one shared core
-#: (docs/liggghts.md), so a run up to four times slower still checkpoints every 10 minutes
-ASSUMED_PARTICLE_STEPS_PER_SECOND = 1e6
+#: the file the deck includes after every chunk; it sets ``wall_due`` to 0, or to 1 for a checkpoint now
+REQUEST_FILE = "checkpoint_request.in"
+NO_REQUEST = "variable        wall_due string 0\n"
+REQUEST = "variable        wall_due string 1\n"
 
 
 @dataclass(frozen=True)
@@ -56,25 +64,18 @@ class ResumePoint:
     count: int  # of the flow counter at the checkpoint
 
 
-def checkpoint_chunks(interval: Optional[float], chunk_time: float, n_chunks: int, n_grains: int,
-                      chunk_steps: int) -> int:
-    """Recycling chunks between two checkpoints.
+def checkpoint_chunks(interval: Optional[float], chunk_time: float, n_chunks: int) -> int:
+    """Recycling chunks between two checkpoints by simulated time.
 
     Parameters
     ----------
     interval
-        ``numerics.checkpoint_interval`` [s of simulated time]; None for the default:
-        :data:`DEFAULT_CHECKPOINTS` over the discharge, and no more than
-        :data:`MAX_WALL_BETWEEN_CHECKPOINTS` of wall time apart at
-        :data:`ASSUMED_PARTICLE_STEPS_PER_SECOND`.
+        ``numerics.checkpoint_interval`` [s of simulated time]; None: the discharge in
+        :data:`DEFAULT_CHECKPOINTS` parts.
     chunk_time
         Simulated time of one chunk [s].
     n_chunks
         Chunks of the discharge.
-    n_grains
-        Grains in the silo.
-    chunk_steps
-        Time steps of one chunk.
 
     Returns
     -------
@@ -83,10 +84,57 @@ def checkpoint_chunks(interval: Optional[float], chunk_time: float, n_chunks: in
     """
     if interval is not None:
         return max(1, round(interval / chunk_time))
-    per_run = math.ceil(n_chunks / DEFAULT_CHECKPOINTS)
-    chunk_wall = n_grains * chunk_steps / ASSUMED_PARTICLE_STEPS_PER_SECOND
-    per_wall = math.floor(MAX_WALL_BETWEEN_CHECKPOINTS / chunk_wall) if chunk_wall > 0 else per_run
-    return max(1, min(per_run, per_wall))
+    return max(1, math.ceil(n_chunks / DEFAULT_CHECKPOINTS))
+
+
+class WallClockRequests:
+    """Asks the running deck for a checkpoint once ``interval`` seconds of wall time have passed
+    since the last one (or since the start): a thread rewrites :data:`REQUEST_FILE`, which the
+    deck includes after every chunk, and withdraws the request once a checkpoint line appears.
+
+    Parameters
+    ----------
+    work
+        The run's work folder (the deck's current directory).
+    interval
+        Wall-clock seconds between two checkpoints at most; default
+        :data:`MAX_WALL_BETWEEN_CHECKPOINTS` (read at the call).
+    """
+
+    def __init__(self, work: Path, interval: Optional[float] = None) -> None:
+        self.work = work
+        self.interval = MAX_WALL_BETWEEN_CHECKPOINTS if interval is None else interval
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="grainflow-checkpoint-clock", daemon=True)
+
+    def _lines(self) -> int:
+        try:
+            return len((self.work / CHECKPOINTS_FILE).read_text().splitlines())
+        except FileNotFoundError:
+            return 0
+
+    def _watch(self) -> None:
+        seen, since, requested = self._lines(), time.monotonic(), False
+        while not self._stop.wait(min(1.0, self.interval / 4)):
+            lines = self._lines()
+            if lines != seen:  # a checkpoint was written (by the schedule or on request)
+                seen, since = lines, time.monotonic()
+                if requested:
+                    atomic_write_text(self.work / REQUEST_FILE, NO_REQUEST)
+                    requested = False
+            elif not requested and time.monotonic() - since >= self.interval:
+                atomic_write_text(self.work / REQUEST_FILE, REQUEST)
+                requested = True
+
+    def __enter__(self) -> "WallClockRequests":
+        atomic_write_text(self.work / REQUEST_FILE, NO_REQUEST)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        atomic_write_text(self.work / REQUEST_FILE, NO_REQUEST)
 
 
 def last_checkpoint(work: Path) -> Optional[Checkpoint]:

@@ -23,7 +23,7 @@ import numpy as np
 import orchestrator
 from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
 from orchestrator.engines.liggghts import geometry as geom
-from orchestrator.engines.liggghts.checkpoint import CHECKPOINTS_FILE, RESUME_SEEDS_FILE, ResumePoint, checkpoint_chunks
+from orchestrator.engines.liggghts import checkpoint
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
 from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
@@ -421,7 +421,9 @@ class SiloSettings(DeckSettings):
     janssen_every: int
     checkpoint_chunks: int  # chunks between two restart files of the discharge
     checkpoints_file: str
-    resume: Optional[ResumePoint] = None  # set: the deck resumes the discharge from a checkpoint
+    checkpoint_request_file: str  # included after each chunk: grainflow's wall-clock requests
+    checkpoint_wall_interval: float  # s
+    resume: Optional[checkpoint.ResumePoint] = None  # set: the deck resumes the discharge from a checkpoint
 
 
 def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
@@ -505,9 +507,10 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         janssen_columns=tuple(janssen_columns(side_walls)),
         janssen_steps=janssen_steps,
         janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
-        checkpoint_chunks=checkpoint_chunks(scene.numerics.checkpoint_interval, chunk_steps * dt, n_chunks,
-                                            n_grains, chunk_steps),
-        checkpoints_file=CHECKPOINTS_FILE,
+        checkpoint_chunks=checkpoint.checkpoint_chunks(scene.numerics.checkpoint_interval, chunk_steps * dt, n_chunks),
+        checkpoints_file=checkpoint.CHECKPOINTS_FILE,
+        checkpoint_request_file=checkpoint.REQUEST_FILE,
+        checkpoint_wall_interval=checkpoint.MAX_WALL_BETWEEN_CHECKPOINTS,
     )
 
 
@@ -526,7 +529,7 @@ def render(template: str, settings: DeckSettings) -> str:
     return _environment().get_template(template).render(**template_context(settings))
 
 
-def build_deck(scene: Scene, np_: int = 1, resume: Optional[ResumePoint] = None) -> Deck:
+def build_deck(scene: Scene, np_: int = 1, resume: Optional[checkpoint.ResumePoint] = None) -> Deck:
     """The deck of a silo or collision scene, its extra files and the numbers analysis needs;
     with ``resume``, the silo deck that continues the discharge from that checkpoint."""
     if isinstance(scene.geometry, CollisionGeometry):
@@ -534,11 +537,11 @@ def build_deck(scene: Scene, np_: int = 1, resume: Optional[ResumePoint] = None)
         plan = CollisionPlan(collision.common.contact.time_step, collision.steps)
         return Deck(render("collision.in.j2", collision), plan)
     silo = replace(silo_settings(scene, np_), resume=resume)
-    files = {}
+    files = {checkpoint.REQUEST_FILE: checkpoint.NO_REQUEST}
     if silo.recycling:
         files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
-        if resume is not None and resume.seed_file == RESUME_SEEDS_FILE:  # the rest of the cycle
-            files[RESUME_SEEDS_FILE] = "\n".join(str(p) for p in silo.recycle_seeds[resume.chunk - 1:]) + "\n"
+        if resume is not None and resume.seed_file == checkpoint.RESUME_SEEDS_FILE:  # the rest of the cycle
+            files[checkpoint.RESUME_SEEDS_FILE] = "\n".join(str(p) for p in silo.recycle_seeds[resume.chunk - 1:]) + "\n"
     geo = silo.geo
     waves = expected_waves(silo.n_grains, silo.levels, geo.width_x * geo.width_y, scene.material.diameter)
     before_opening = waves * silo.wave_steps + silo.settle_steps  # an estimate: waves vary

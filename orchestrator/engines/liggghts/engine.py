@@ -7,6 +7,7 @@ LIGGGHTS's log file; ``tables/`` and ``figures/`` the analysis.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib
 import math
@@ -113,11 +114,13 @@ class LiggghtsEngine:
         # each dump snapshot as soon as it is written, so little is left to do once LIGGGHTS ends
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="grainflow-dump") as background:
             live = background.submit(_analyse_while_running, scene, run, deck, writer_done, cancelled)
+            clock = checkpoint.WallClockRequests(run.work) if isinstance(deck.plan, SiloPlan) else None
             try:
-                outcome = run_liggghts(
-                    deck_path, run.work, np_, deck.plan.simulated_time, options.progress,
-                    limit, screen_path=screen_path,
-                )
+                with clock or contextlib.nullcontext():
+                    outcome = run_liggghts(
+                        deck_path, run.work, np_, deck.plan.simulated_time, options.progress,
+                        limit, screen_path=screen_path,
+                    )
             except BaseException:
                 cancelled.set()
                 raise

@@ -160,13 +160,17 @@ execute(load_scene(sys.argv[2], sys.argv[3:]), sys.argv[1])
 
 
 @requires_liggghts
-def test_a_discharge_of_many_seed_cycles_resumes_in_a_later_cycle(tmp_path, monkeypatch):
+@pytest.mark.parametrize("recycling", [True, False], ids=["recycling-many-seed-cycles", "no-recycling"])
+def test_a_discharge_resumes_at_the_chunk_after_its_checkpoint(tmp_path, monkeypatch, recycling):
+    """With recycling, in a later cycle of seeds.txt (cycles of 4 chunks); without, in the one loop."""
     from orchestrator.engines.liggghts import deck
     from orchestrator.execute import execute
     from orchestrator.scene import load_scene
 
     monkeypatch.setattr(deck, "RECYCLE_SEEDS", 4)
     overrides = ["geometry.n_grains=600", "numerics.duration=0.06", "outputs=['flow_rate']"]
+    if not recycling:
+        overrides.append('effects=["gravity", "friction", "wall_friction", "rotation"]')
     settings = deck.silo_settings(load_scene(SCENES / "silo_small.toml", overrides))
     chunk_time = settings.chunk_steps * settings.common.contact.time_step
     overrides.append(f"numerics.checkpoint_interval={3 * chunk_time!r}")  # chunk 3 of every cycle of 4
@@ -179,11 +183,12 @@ def test_a_discharge_of_many_seed_cycles_resumes_in_a_later_cycle(tmp_path, monk
                                 *overrides], cwd=REPO, env=env, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 600
-        while True:  # a checkpoint of the second cycle or later (chunk 3: the resumed run starts at chunk 4)
+        while True:  # with recycling: a checkpoint of the second cycle or later
             assert process.poll() is None, f"ended before it was killed: {process.communicate()[1][-2000:]}"
             assert time.monotonic() < deadline
             found = list(out.glob("*/work/" + CHECKPOINTS_FILE))
-            if found and any(line.split()[0] != "1" for line in found[0].read_text().splitlines() if line.strip()):
+            cycles = [line.split()[0] for line in found[0].read_text().splitlines() if line.strip()] if found else []
+            if cycles and (not recycling or cycles[-1] != "1"):
                 break
             time.sleep(0.02)
     finally:
@@ -191,13 +196,16 @@ def test_a_discharge_of_many_seed_cycles_resumes_in_a_later_cycle(tmp_path, monk
         process.communicate(timeout=60)
     resumed = execute(scene, out)
     point = resumed.metrics["resumed_from"]
-    assert point["cycle"] >= 2 and point["chunk"] == 4
     work = resumed.run_dir / "work"
-    assert (work / "seeds_resume.txt").read_text().split() == (work / "seeds.txt").read_text().split()[3:]
+    if recycling:  # chunk 3 of a cycle of 4: the rest of the cycle is its last seed
+        assert point["cycle"] >= 2 and point["chunk"] == 4
+        assert (work / "seeds_resume.txt").read_text().split() == (work / "seeds.txt").read_text().split()[3:]
+        assert resumed.metrics["n_grains_min"] >= 0.99 * 600  # recycling went on after the resume
+    else:
+        assert point["cycle"] == 1 and point["chunk"] % 3 == 1
     assert "grainflow: discharge done" in (resumed.run_dir / "logs" / "liggghts.resume.screen").read_text()
     flow = np.loadtxt(work / "flow.txt", comments="#", ndmin=2)
     expected = np.loadtxt(reference.run_dir / "work" / "flow.txt", comments="#", ndmin=2)
     np.testing.assert_allclose(flow[:, 0], expected[:, 0], rtol=1e-9)  # the whole discharge, no gap
     before = flow[:, 0] <= point["time"]
     np.testing.assert_array_equal(flow[before, 1], expected[before, 1])
-    assert resumed.metrics["n_grains_min"] >= 0.99 * 600  # recycling went on after the resume

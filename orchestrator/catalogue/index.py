@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping, Optional
 
 from orchestrator.catalogue.row import RUN_FIELDS, is_run_folder, read_row, source_mtime_ns
-from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, classify_status
+from orchestrator.io.rundir import STATUS_FAILED, STATUS_OK, classify_status, run_status
 
 CATALOGUE_FILE = "catalogue.sqlite"
 SCHEMA_VERSION = 1
@@ -60,7 +60,7 @@ def status_sql() -> str:
     """SQL for the ``status`` field: the recorded one, or ``running``/``interrupted`` as of now."""
     return (
         f"CASE WHEN recorded_status IN ('{STATUS_OK}', '{STATUS_FAILED}') THEN recorded_status "
-        f"ELSE {_STATUS_FUNCTION}(recorded_status, host, pid) END"
+        f"ELSE {_STATUS_FUNCTION}(recorded_status, host, pid, run) END"
     )
 
 
@@ -73,10 +73,11 @@ def connect(root: str | Path) -> sqlite3.Connection:
     try:
         if conn.execute("PRAGMA journal_mode").fetchone()[0] != "wal":
             conn.execute("PRAGMA journal_mode=WAL")
-        this_host = platform.node()
-        conn.create_function(
-            _STATUS_FUNCTION, 3,
-            lambda status, host, pid: classify_status({"status": status, "host": host, "pid": pid}, this_host),
+        this_host, folder = platform.node(), Path(root)
+        conn.create_function(  # the folder's own view (its heartbeat too) while it is there
+            _STATUS_FUNCTION, 4,
+            lambda status, host, pid, run: run_status(folder / run)
+            or classify_status({"status": status, "host": host, "pid": pid}, this_host),
         )
         _ensure_schema(conn)
     except BaseException:

@@ -127,13 +127,14 @@ def show(
     """Every field of one run, read from its folder: run facts, scene, metrics, versions."""
     from orchestrator.catalogue.row import read_row
     from orchestrator.catalogue.table import default_fields
-    from orchestrator.io.rundir import classify_status
+    from orchestrator.io.rundir import classify_status, run_status
 
     with reported_errors(as_json):
         folder = _find_run(run, root)
     row = read_row(folder)
     manifest_facts = {"status": row.pop("recorded_status", None), "host": row.get("host"), "pid": row.get("pid")}
-    record = {"run": row.pop("run"), "folder": str(folder), "status": classify_status(manifest_facts, platform.node())}
+    status = run_status(folder) or classify_status(manifest_facts, platform.node())  # heartbeat included
+    record = {"run": row.pop("run"), "folder": str(folder), "status": status}
     record.update((name, row[name]) for name in default_fields(list(row)) if name in row)
     if as_json:
         emit_json(record)

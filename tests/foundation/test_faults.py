@@ -90,6 +90,14 @@ def test_a_killed_run_reads_interrupted_by_its_heartbeat_and_a_rerun_says_so(tmp
     assert classify_status(elsewhere, HOST, heartbeat=last_beat, now=last_beat + 1.0) == "running"
     assert classify_status(elsewhere, HOST, heartbeat=last_beat,
                            now=last_beat + HEARTBEAT_STALE_AFTER + 1.0) == "interrupted"
+    # the same seen by `grainflow runs`: a run folder of another machine, by its heartbeat alone
+    (folder / "manifest.json").write_text(json.dumps(elsewhere))
+    for beat, expected in ((time.time(), "running"), (time.time() - HEARTBEAT_STALE_AFTER - 1.0, "interrupted")):
+        (folder / "heartbeat").write_text(f"{beat:.3f}\n")
+        listed = _grainflow("runs", "list", str(root), "--json", cwd=tmp_path)
+        assert [r["status"] for r in json.loads(listed.stdout)] == [expected], listed.stderr
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    (folder / "heartbeat").write_text(f"{last_beat:.3f}\n")
     # on this host the PID is dead: interrupted at once, in the report as in the run folder
     assert run.status() == "interrupted"
     assert read_run(folder).manifest["status"] == "interrupted"

@@ -10,9 +10,12 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Callable, IO
+from typing import TYPE_CHECKING, Any, Callable, IO
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def _umask() -> int:
@@ -93,6 +96,25 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def csv_text(frame: "pd.DataFrame") -> str:
+    """CSV text of ``frame`` without its index, floats at their shortest round-trip precision.
+
+    ``repr`` of a float (what pandas writes without a ``float_format``) is the shortest text that
+    reads back to the same double: ``0.6``, not ``%.17g``'s ``0.59999999999999998``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table.
+
+    Returns
+    -------
+    str
+        The CSV text, a header line first.
+    """
+    return frame.to_csv(index=False)
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
@@ -104,7 +126,7 @@ def _json_default(value: Any) -> Any:
 
 
 def to_json(obj: Any) -> str:
-    """Indented, key-sorted JSON text of ``obj``.
+    """Indented, key-sorted JSON text of ``obj``, floats as their ``repr`` (shortest round trip).
 
     Parameters
     ----------

@@ -23,10 +23,13 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Iterator, Optional, Sequence
+from xml.etree import ElementTree
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
+
+from orchestrator.io.atomic import atomic_write_text
 
 
 @dataclass(frozen=True)
@@ -267,3 +270,39 @@ def snapshot_to_vtk(snapshot: Snapshot, path: str | Path) -> Path:
     cloud.save(partial)
     os.replace(partial, path)
     return path
+
+
+def write_pvd(path: str | Path, datasets: Sequence[tuple[float, str | Path]]) -> Path:
+    """Write a ParaView collection (``.pvd``): a time series of VTK files at their physical times.
+
+    ParaView opens the series with these times (a bare ``grains_*.vtp`` glob only counts files).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.pvd`` file; written atomically.
+    datasets : sequence of (float, str or Path)
+        (time [s], VTK file) pairs; files relative to the ``.pvd``'s folder (as ParaView reads
+        them), in time order.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        For a time that is not finite, or times out of order.
+    """
+    times = [float(t) for t, _ in datasets]
+    if not all(np.isfinite(times)) or any(b < a for a, b in zip(times, times[1:])):
+        raise ValueError(f"{path}: .pvd times must be finite and in increasing order, got {times}")
+    root = ElementTree.Element("VTKFile", type="Collection", version="0.1")
+    collection = ElementTree.SubElement(root, "Collection")
+    for time, file in zip(times, (f for _, f in datasets)):
+        ElementTree.SubElement(collection, "DataSet", timestep=repr(time), group="", part="0",
+                               file=Path(file).as_posix())
+    ElementTree.indent(root)
+    text = '<?xml version="1.0"?>\n' + ElementTree.tostring(root, encoding="unicode") + "\n"
+    return atomic_write_text(path, text)

@@ -22,7 +22,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional
 
-from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
+from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text, csv_text
 from orchestrator.scene import Scene, run_directory_name, scene_hash, scene_to_toml
 
 if TYPE_CHECKING:  # pandas is imported by whoever builds a frame; a run's start-up need not pay it
@@ -189,7 +189,7 @@ class RunDirectory:
         return atomic_write_json(self.metrics_path, metrics)
 
     def write_table(self, name: str, frame: "pd.DataFrame", folder: Optional[str] = "tables") -> Path:
-        """Write ``frame`` as ``<folder>/<name>.csv`` with full float precision.
+        """Write ``frame`` as ``<folder>/<name>.csv``, floats at their shortest round-trip precision.
 
         Parameters
         ----------
@@ -206,7 +206,7 @@ class RunDirectory:
             The file.
         """
         target = (self.subdir(folder) if folder else self.path) / f"{name}.csv"
-        text = frame.to_csv(index=False, float_format="%.17g")
+        text = csv_text(frame)
         return atomic_write_text(target, text)
 
     def save_figure(self, name: str, figure: Any) -> Path:

@@ -20,7 +20,7 @@ import pandas as pd
 from orchestrator.engines import RunOptions
 from orchestrator.errors import GrainflowError
 from orchestrator.execute import execute
-from orchestrator.io.atomic import atomic_write_json, atomic_write_text
+from orchestrator.io.atomic import atomic_write_json, atomic_write_text, csv_text
 from orchestrator.scene import Scene, scene_hash
 from orchestrator.study.definition import Study
 
@@ -219,4 +219,4 @@ def _run_dask(
 
 def _write(result: StudyResult, study: Study) -> None:
     atomic_write_json(result.path / "study.json", {"study": study.model_dump(mode="json"), **result.to_dict()})
-    atomic_write_text(result.path / "table.csv", result.table().to_csv(index=False, float_format="%.17g"))
+    atomic_write_text(result.path / "table.csv", csv_text(result.table()))

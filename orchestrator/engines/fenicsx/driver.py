@@ -16,6 +16,7 @@ from mpi4py import MPI
 from orchestrator.analysis import channel
 from orchestrator.engines.fenicsx import cases, channel1d, channel2d
 from orchestrator.figures import profile_figure
+from orchestrator.io.atomic import atomic_write_json
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.errors import SolverError
 from orchestrator.scene import Output, Scene
@@ -37,8 +38,36 @@ def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[st
         return None
     if comm.rank == 0:
         run.work  # noqa: B018  (the property creates the folder)
+        atomic_write_json(run.work / FIELDS_SCALE_FILE, field_scales(scene))
     comm.barrier()
     return str(run.work / "fields.xdmf")
+
+
+#: beside work/fields.xdmf: the scales that turn its dimensionless coordinates and fields into SI
+FIELDS_SCALE_FILE = "fields_scale.json"
+
+
+def field_scales(scene: Scene) -> dict[str, Any]:
+    """The scales of the dimensionless XDMF fields (x = x* H, u = u* U, p = p* P0, t = t* H/U).
+
+    U is U0 (Couette, §5.3.1), sqrt(-K H/ρs) (Poiseuille, §5.4.1) or U_max (inlet, §4.4).
+
+    Returns
+    -------
+    dict
+        ``length_m``, ``velocity_m_per_s``, ``stress_pa``, ``time_s`` and a ``note``.
+    """
+    geo = scene.geometry
+    if geo.flow == "couette":
+        velocity = geo.plate_velocity
+    elif geo.flow == "poiseuille":
+        velocity = float(np.sqrt(-geo.pressure_gradient * geo.height / scene.material.density))
+    else:
+        velocity = geo.inflow_velocity
+    return {"length_m": geo.height, "velocity_m_per_s": velocity, "stress_pa": geo.pressure,
+            "time_s": geo.height / velocity if velocity else None,
+            "note": "fields.xdmf is dimensionless: multiply coordinates by length_m, u by "
+                    "velocity_m_per_s, p and stresses by stress_pa, times by time_s"}
 
 
 def _timed_solve(solve: Any, case: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:

@@ -29,7 +29,7 @@ from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_F
                                               SiloPlan, wall_force_columns)
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
-from orchestrator.io.dump import iter_dump, snapshot_to_vtk
+from orchestrator.io.dump import iter_dump, snapshot_to_vtk, write_pvd
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.theory.silo import equivalent_radius, fit_janssen_wall_stress, janssen_coefficients
@@ -158,11 +158,11 @@ def outcome_steps(outcome: RunOutcome) -> int:
 
 
 def read_flow(run: RunDirectory, t_open: float) -> pd.DataFrame:
-    """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt`` (LIGGGHTS's
-    ``time`` column kept beside ``t``, the time since the opening at ``t_open`` [s])."""
+    """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt``: one time column,
+    ``t``, the time since the opening at ``t_open`` [s] (kept in the metrics as ``open_time_s``)."""
     data = np.loadtxt(run.work / "flow.txt", comments="#", ndmin=2)
     flow = pd.DataFrame(data, columns=["time", "count", "mass", "atoms", "inside"])
-    flow["t"] = flow["time"] - t_open
+    flow.insert(0, "t", flow.pop("time") - t_open)
     return flow
 
 
@@ -183,12 +183,16 @@ def reduce_dump(scene: Scene, run: RunDirectory, plan: SiloPlan, writer_done: Op
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
     dt = plan.time_step
+    vtk_series: list[tuple[float, str]] = []
     for snap in iter_dump(run.work / DUMP_FILE, writer_done=writer_done):
         if cancelled is not None and cancelled.is_set():
             break
         if vtk_dir:
-            snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
+            vtk = snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
+            vtk_series.append((snap.timestep * dt, vtk.name))
         column = lambda name: snap.column(name) if name in snap.columns else None  # noqa: E731
         series.add(snap.timestep * dt, snap.column("x"), snap.column("y"), snap.column("z"),
                    column("vz"), column("radius"))
+    if vtk_dir and vtk_series:  # times since the start of the run [s]; the opening is open_time_s
+        write_pvd(vtk_dir / "grains.pvd", vtk_series)
     return series

@@ -1,54 +1,113 @@
-"""``build_report``: read run directories, write the summary files, figures and index.html."""
+"""``build_report``: read runs, studies or a catalogue query; write one self-contained page.
+
+The output folder holds ``index.html`` (figures embedded), ``summary.csv`` and ``summary.json``
+(the summary table; JSON with the units of its columns). Whatever an earlier report left there
+(the ``figures/`` folder of older reports) is removed first.
+"""
 
 from __future__ import annotations
 
-import json
+import datetime as _dt
+import html
 import shutil
 from pathlib import Path
+from typing import Iterable, Optional
 
 from orchestrator.errors import InputError
-from orchestrator.figures import plt
-from orchestrator.io.atomic import atomic_write, atomic_write_json, atomic_write_text
-from orchestrator.report.figures import comparison_figures
-from orchestrator.report.html import render_page, run_section
-from orchestrator.report.records import read_run
-from orchestrator.report.summary import summary_table
+from orchestrator.io.atomic import atomic_write_json, atomic_write_text, csv_text
+from orchestrator.report import html as page
+from orchestrator.report.compare import comparison_sections, distinguishing_label
+from orchestrator.report.fitcheck import janssen_wall_fit, study_fit
+from orchestrator.report.records import collect
+from orchestrator.report.summary import shared_fields, summary_rows, summary_table
+
+#: what a report writes into its folder (anything else there is left alone)
+REPORT_FILES = ("index.html", "summary.csv", "summary.json")
+#: what older reports wrote beside index.html and this one no longer does
+STALE_FOLDERS = ("figures",)
 
 
-def build_report(run_dirs: list[str | Path], out: str | Path) -> Path:
-    """Write ``out/index.html`` comparing ``run_dirs``; returns its path.
-
-    Also writes ``out/summary.csv``, ``out/summary.json`` and ``out/figures/*.png``.
+def clean_output(out: Path) -> None:
+    """Remove an earlier report's files from ``out`` (created if missing).
 
     Raises
     ------
     InputError
-        Without run directories, or for a folder that is not a run directory.
-    OSError
-        If ``out`` cannot be created or written.
+        If ``out/index.html`` exists and is not a grainflow report (it is not ours to replace).
     """
-    if not run_dirs:
-        raise InputError("report: give at least one run directory")
-    records = [read_run(p) for p in run_dirs]
+    out.mkdir(parents=True, exist_ok=True)
+    index = out / "index.html"
+    if index.exists():
+        head = index.read_text(encoding="utf-8", errors="replace")[:4000]
+        if page.GENERATOR not in head and "<title>grainflow report</title>" not in head:
+            raise InputError(f"--out {out}: holds an index.html that is not a grainflow report; "
+                             "choose another folder")
+        for name in STALE_FOLDERS:
+            shutil.rmtree(out / name, ignore_errors=True)
+        for name in REPORT_FILES:
+            (out / name).unlink(missing_ok=True)
+
+
+def build_report(
+    paths: Iterable[str | Path] = (),
+    out: str | Path = "report",
+    *,
+    root: Optional[str | Path] = None,
+    where: Optional[str] = None,
+    title: str = "grainflow report",
+) -> Path:
+    """Write ``out/index.html`` comparing runs; returns its path.
+
+    Parameters
+    ----------
+    paths : iterable of str or Path
+        Run folders and study folders (see :func:`orchestrator.report.records.collect`).
+    out : str or Path
+        The report's folder.
+    root : str or Path, optional
+        Results root whose catalogue ``where`` queries (default ``results``).
+    where : str, optional
+        Catalogue filter selecting more runs (``"engine = 'fenicsx'"``).
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    Path
+        ``out/index.html``.
+
+    Raises
+    ------
+    InputError
+        Nothing to report, a folder that is no run or study, a bad filter, or an ``out`` holding
+        another page.
+    OSError
+        If ``out`` cannot be written.
+    """
+    records, studies = collect(paths, root, where)
     out = Path(out)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
-    table = summary_table(records)
-    atomic_write_text(out / "summary.csv", table.to_csv(index=False, float_format="%.10g"))
-    atomic_write_json(out / "summary.json", json.loads(table.to_json(orient="records")))
+    clean_output(out)
+    columns, rows = summary_rows(records)
+    atomic_write_text(out / "summary.csv", csv_text(summary_table(records)))
+    atomic_write_json(out / "summary.json", {"units": {c.key: c.unit for c in columns}, "runs": rows})
 
-    comparison: list[str] = []
-    for name, fig in comparison_figures(records).items():
-        if fig is not None:
-            atomic_write(out / "figures" / f"{name}.png", lambda h, f=fig: f.savefig(h, format="png", dpi=120))
-            plt.close(fig)
-            comparison.append(f"figures/{name}.png")
-
-    sections = []
-    for r in records:
-        images = []
-        for fig_path in r.figures:
-            target = out / "figures" / f"{r.path.name}-{fig_path.name}"
-            shutil.copyfile(fig_path, target)
-            images.append((f"figures/{target.name}", fig_path.stem))
-        sections.append(run_section(r, images))
-    return atomic_write_text(out / "index.html", render_page(table, comparison, sections))
+    sections = comparison_sections(records)
+    run_fits = [f for f in map(janssen_wall_fit, records) if f is not None]
+    study_fits = [study_fit(s, records) for s in studies]
+    fits = [f for s in sections for f in s.fits] + [f for f in study_fits if f is not None] + run_fits
+    shared = shared_fields(records)
+    intro = (f"<p>{len(records)} runs ({sum(r.ok for r in records)} ok)"
+             + (f" from {len(studies)} studies" if studies else "")
+             + (f", catalogue query <code>{html.escape(where)}</code>" if where else "")
+             + "".join(f"; {html.escape(k)} = {html.escape(str(v))}" for k, v in shared.items())
+             + f". Written {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC.</p>")
+    text = page.render_page(
+        title=title,
+        intro=intro,
+        summary=page.summary_html(columns, rows, records, out),
+        studies=[page.study_html(s, f, out) for s, f in zip(studies, study_fits)],
+        comparisons=[page.section_html(s) for s in sections],
+        fits=fits,
+        runs=[page.run_html(r, out, f"{r.label}: {distinguishing_label(r, records)}") for r in records],
+    )
+    return atomic_write_text(out / "index.html", text)

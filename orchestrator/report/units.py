@@ -47,7 +47,7 @@ _DIMENSIONLESS = (
     "restitution_measured restitution_requested dt_over_tc orifice_packing_fraction orifice_packing_sem "
     "flow_rate_relative_ci95 flow_rate_statistical_inefficiency steady_window_criterion "
     "janssen_floor_load_fraction janssen_wall_load_fraction janssen_load_balance "
-    "janssen_wall_friction_mobilised janssen_fit_chi2_reduced janssen_K janssen_mu_wall_implied"
+    "janssen_wall_friction_mobilised janssen_K janssen_mu_wall_implied"
 )
 _COUNTS = (
     "cells cells_x cells_y dofs element_degree newton_iterations picard_iterations mpi_processes np "
@@ -78,6 +78,8 @@ METRIC_UNITS: dict[str, str] = {
     "contact_time_requested": "s",
     "particle_steps_per_second": "1/s",
     "janssen_bulk_density": "kg/m³",
+    # an unweighted fit (see engines/liggghts/results.py): Σ residual² / (n − 2) in the data's unit²
+    "janssen_fit_chi2_reduced": "Pa²",
 }
 
 

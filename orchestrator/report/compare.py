@@ -269,7 +269,7 @@ def dem_cost_sections(records: list[RunRecord]) -> list[Section]:
                   for r in runs}
         sections.append(Section(
             f"Accuracy against cost (DEM): {runs[0].scene.name}",
-            f"relative deviation of {metric} from the finest run ({distinguishing_label(finest, runs, "numerics.")}) "
+            f"relative deviation of {metric} from the finest run ({distinguishing_label(finest, runs, 'numerics.')}) "
             "against wall time; the runs differ only in their numerics.",
             [figures.error_against_cost(points, "wall time [s]", f"|Δ{metric}| / {metric}(finest) [1]",
                                         "DEM: deviation against cost", log_error=False)]))

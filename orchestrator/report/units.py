@@ -47,7 +47,9 @@ _DIMENSIONLESS = (
     "restitution_measured restitution_requested dt_over_tc orifice_packing_fraction orifice_packing_sem "
     "flow_rate_relative_ci95 flow_rate_statistical_inefficiency steady_window_criterion "
     "janssen_floor_load_fraction janssen_wall_load_fraction janssen_load_balance "
-    "janssen_wall_friction_mobilised janssen_K janssen_mu_wall_implied"
+    "janssen_wall_friction_mobilised janssen_K janssen_mu_wall_implied "
+    # run-length control: the relative 95 % interval aimed at and the one the stop was decided on
+    "precision_target stop_decision_relative_ci95"
 )
 _COUNTS = (
     "cells cells_x cells_y dofs element_degree newton_iterations picard_iterations mpi_processes np "
@@ -57,8 +59,9 @@ _COUNTS = (
     "flow_rate_batches"
 )
 _TEXT = "engine flow formulation regularisation contact target rheology stress_divergence " \
-        "initial_placement janssen_fit_error thesis_undefined"
-_FLAGS = "converged delta_reached stalled_at_roundoff inertia flows_consistent flows_thesis"
+        "initial_placement janssen_fit_error thesis_undefined stop_reason"
+_FLAGS = "converged delta_reached stalled_at_roundoff inertia flows_consistent flows_thesis " \
+         "stopped_early precision_target_met"
 
 #: metrics whose names do not end in their unit
 METRIC_UNITS: dict[str, str] = {
@@ -67,6 +70,7 @@ METRIC_UNITS: dict[str, str] = {
     **{name: "text" for name in _TEXT.split()},
     **{name: "bool" for name in _FLAGS.split()},
     "wall_time": "s",
+    "wall_seconds_saved_estimate": "s",
     "time_step": "s",
     "final_time": "s",
     "inflow_ramp_time": "s",

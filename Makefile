@@ -5,9 +5,11 @@ SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.grainflow-installed
-# Debian's solvers and the Python packages compiled against Debian's numpy.
+# Debian's solvers, the Python packages compiled against Debian's numpy, and the headless browser
+# the report tests look at pages with (same package name on Debian 12 and 13).
 DEBIAN_PACKAGES := liggghts liggghts-doc python3-dolfinx python3-petsc4py python3-numba \
-                   python3-scipy python3-matplotlib python3-venv python3-pip openmpi-bin
+                   python3-scipy python3-matplotlib python3-venv python3-pip openmpi-bin \
+                   chromium
 PYTEST_ARGS ?= -m "not slow"
 
 .PHONY: demo test install system-packages bench clean-venv

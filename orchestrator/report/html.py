@@ -83,14 +83,15 @@ def summary_html(columns: list[Column], rows: list[dict[str, Any]], records: lis
             status = f' class="status-{escape(row[c.key])}"' if c.key == "status" else ""
             cells.append(f"<td{status}>{text}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f'<table class="summary"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+    return (f'<div class="wide"><table class="summary"><thead><tr>{head}</tr></thead>'
+            f'<tbody>{"".join(body)}</tbody></table></div>')
 
 
 def frame_html(frame: pd.DataFrame) -> str:
     head = "".join(f"<th>{escape(c)}</th>" for c in frame.columns)
     body = "".join("<tr>" + "".join(f"<td>{format_value(v)}</td>" for v in row) + "</tr>"
                    for row in frame.astype(object).itertuples(index=False))
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return f'<div class="wide"><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>'
 
 
 def fits_html(fits: Iterable[FitQuality]) -> str:
@@ -174,7 +175,7 @@ td,th{{padding:.2em .6em;border-bottom:1px solid #ddd;text-align:right;vertical-
 th.scene{{background:#eef}}th.metric{{background:#efe}}
 img{{max-width:48%;margin:.3em;vertical-align:top}}pre{{background:#fee;padding:.5em;white-space:pre-wrap}}
 .warning,tr.flagged td{{background:#fdd}}.status-failed,.status-interrupted{{color:#b00}}
-section{{margin-bottom:1.5em}}</style>
+section{{margin-bottom:1.5em}}.wide{{overflow-x:auto}}td a{{white-space:nowrap}}</style>
 </head><body><h1>{title}</h1>{intro}{banner}
 <h2>Summary</h2>{summary}
 <h2>Studies</h2>{studies}

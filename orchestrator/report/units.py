@@ -61,7 +61,7 @@ _COUNTS = (
 _TEXT = "engine flow formulation regularisation contact target rheology stress_divergence " \
         "initial_placement janssen_fit_error thesis_undefined stop_reason"
 _FLAGS = "converged delta_reached stalled_at_roundoff inertia flows_consistent flows_thesis " \
-         "stopped_early precision_target_met"
+         "stopped_early precision_target_met flows"
 
 #: metrics whose names do not end in their unit
 METRIC_UNITS: dict[str, str] = {

@@ -111,7 +111,7 @@ def test_study_and_report(tmp_path):
     rep = grainflow("report", *runs, "--out", str(tmp_path / "report"), "--json", cwd=tmp_path)
     assert rep.returncode == 0, rep.stderr
     page = (tmp_path / "report" / "index.html").read_text()
-    assert page.count("<h3>") == 4 and "profiles_couette.png" in page
+    assert page.count('<section class="run">') == 4 and "Channel profiles: couette" in page
 
 
 def test_report_refuses_a_folder_that_is_not_a_run(tmp_path):

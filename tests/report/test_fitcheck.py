@@ -1,0 +1,109 @@
+"""Fit quality: bad fits are flagged, good ones pass (numbers from the theory's own fits)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from orchestrator.catalogue.row import flatten
+from orchestrator.paths import SCENES
+from orchestrator.report.compare import beverloo_sections
+from orchestrator.report.fitcheck import beverloo_annulus_flag, chi2_flag, janssen_wall_fit, stderr_flags
+from orchestrator.report.records import RunRecord
+from orchestrator.scene import load_scene
+from orchestrator.theory.silo import beverloo_flow_rate
+
+JANSSEN = load_scene(SCENES / "silo_janssen.toml")
+
+
+def janssen_record(**metrics) -> RunRecord:
+    """The silo_janssen scene with Janssen-fit metrics as the LIGGGHTS engine writes them."""
+    return RunRecord(Path("silo_janssen-000000000000"), JANSSEN, {"status": "ok"}, metrics, {})
+
+
+def test_the_issue_s_janssen_fit_is_flagged():
+    """χ²_red = 88 Pa² and λ beyond the fill height (issue 13): both said, in the flags."""
+    record = janssen_record(janssen_sigma_sat_pa=40.0, janssen_sigma_sat_stderr_pa=30.0,
+                            janssen_length_m=0.02, janssen_length_stderr_m=0.03,
+                            janssen_fit_chi2_reduced=88.0, janssen_fill_height_m=0.0135)
+    quality = janssen_wall_fit(record)
+    text = " ".join(quality.flags)
+    assert quality.flagged
+    assert "λ = 0.02 outside the data range [0, 0.0135]" in text
+    assert "χ²_red = 88" in text  # RMS residual 9.4 Pa is 23 % of σ_sat = 40 Pa
+    assert "lambda = 0.02 ± 0.03" in text  # an error above half the value
+
+
+def test_a_janssen_fit_inside_its_column_with_small_residuals_passes():
+    record = janssen_record(janssen_sigma_sat_pa=40.0, janssen_sigma_sat_stderr_pa=2.0,
+                            janssen_length_m=0.004, janssen_length_stderr_m=0.0005,
+                            janssen_fit_chi2_reduced=1.0, janssen_fill_height_m=0.0135)
+    assert janssen_wall_fit(record).flags == []
+
+
+def test_a_failed_janssen_fit_is_flagged_and_a_run_without_one_has_no_fit():
+    assert janssen_wall_fit(janssen_record(janssen_fit_error="Optimal parameters not found")).flagged
+    assert janssen_wall_fit(janssen_record(flow_rate_grains_per_s=100.0)) is None
+
+
+@pytest.mark.parametrize("dof", [1, 5, 30])
+def test_weighted_chi2_limit_is_the_99_percent_quantile(dof):
+    limit = chi2.ppf(0.99, dof) / dof
+    assert chi2_flag(0.999 * limit, dof + 2, 2, weighted=True) is None
+    assert chi2_flag(1.001 * limit, dof + 2, 2, weighted=True) is not None
+
+
+def test_unweighted_chi2_is_judged_by_the_rms_residual_against_the_fit_scale():
+    assert chi2_flag(0.81, 10, 2, weighted=False, scale=10.0) is None   # RMS 0.9 = 9 %
+    assert chi2_flag(1.21, 10, 2, weighted=False, scale=10.0) is not None  # RMS 1.1 = 11 %
+
+
+def test_undetermined_parameters_are_flagged():
+    assert stderr_flags({"a": 1.0, "b": 2.0}, {"a": 0.4, "b": 1.2}) == [
+        "b = 2 ± 1.2: error above 50% of the value"]
+    assert "no error estimate" in stderr_flags({"a": 1.0}, {"a": float("inf")})[0]
+
+
+def silo_records(flow_rates, ci95, orifices) -> list[RunRecord]:
+    """Silo runs of silo_small that differ only in their square orifice [m]."""
+    records = []
+    for q, ci, D in zip(flow_rates, ci95, orifices):
+        scene = load_scene(SCENES / "silo_small.toml", [f"geometry.orifice_x={D}", f"geometry.orifice_y={D}"])
+        fields = flatten(scene.model_dump(mode="json"))
+        records.append(RunRecord(Path(f"silo_small-{D}"), scene, {"status": "ok", "wall_seconds": 1.0},
+                                 {"flow_rate_grains_per_s": q, "flow_rate_ci95": ci,
+                                  "orifice_packing_fraction": 0.58}, fields))
+    return records
+
+
+def test_beverloo_fit_of_exact_data_passes_and_recovers_c_and_k():
+    """Flow rates from Beverloo's law itself (1 % errors): the fit passes and finds C, k."""
+    scene = load_scene(SCENES / "silo_small.toml")
+    d = scene.material.diameter
+    D = np.array([4, 5, 6, 7]) * d
+    q = beverloo_flow_rate(D, d, 0.6, 1.5, 0.58, g=scene.gravity)
+    section, = beverloo_sections(silo_records(q, 0.0196 * q, D))
+    fit, = section.fits
+    assert fit.params["C"] == pytest.approx(0.6, rel=1e-6) and fit.params["k"] == pytest.approx(1.5, rel=1e-6)
+    assert fit.flags == []
+    assert len(section.figures) == 1
+
+
+def test_beverloo_fit_of_a_clogging_orifice_is_flagged():
+    """A nearly clogged smallest orifice (Q 50 times below the law) breaks the law: χ²_red says so."""
+    scene = load_scene(SCENES / "silo_small.toml")
+    d = scene.material.diameter
+    D = np.array([4, 5, 6, 7]) * d
+    q = beverloo_flow_rate(D, d, 0.6, 1.5, 0.58, g=scene.gravity)
+    q[0] *= 0.02
+    section, = beverloo_sections(silo_records(q, 0.0196 * q, D))
+    assert any("χ²_red" in f for f in section.fits[0].flags)
+
+
+@pytest.mark.parametrize("k, flagged", [(1.4, False), (3.9, False), (4.1, True), (-0.1, True)])
+def test_beverloo_annulus_must_be_thinner_than_the_smallest_orifice(k, flagged):
+    d = 1e-3
+    assert (beverloo_annulus_flag(k, d, 4 * d) is not None) is flagged

@@ -7,7 +7,8 @@ else (the scene's ``name`` and ``description`` aside): :func:`groups_varying`.
   (three runs or more) and with the literature's C and k.
 * **Q against φ** (Figs 3.9-3.12): silo runs differing in friction, wall friction or restitution.
 * **Channel profiles** (§5.3, §5.4): every channel run's u*(y*) against the semi-analytic profile
-  of its own groups, with the residual.
+  of its own groups (Couette, or the consistent Poiseuille variant; none for the inlet), with the
+  residual.
 * **Engines on the same scene**: runs differing only in ``engine`` (LIGGGHTS and the native DEM,
   FEM and the semi-analytic engine), their common metrics side by side.
 * **Accuracy against cost**: FEM runs differing in their numerics (cells, δ, degree): the engine's

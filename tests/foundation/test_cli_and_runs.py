@@ -196,8 +196,8 @@ def test_path_and_usage_errors_are_a_message_and_exit_2_never_a_traceback(tmp_pa
 
 
 def test_report_overlays_the_reference_it_promises():
-    """report/__init__.py promises: Couette, or the consistent Poiseuille variant; none for the inlet."""
-    from orchestrator.report.figures import semi_analytic_profile
+    """report/compare.py promises: Couette, or the consistent Poiseuille variant; none for the inlet."""
+    from orchestrator.report.compare import semi_analytic_profile
     from orchestrator.scene import load_scene
     from orchestrator.theory.poiseuille import solve_poiseuille
 

@@ -288,12 +288,12 @@ def write_pvd(path: str | Path, datasets: Sequence[tuple[float, str | Path]]) ->
     Returns
     -------
     Path
-        ``path``.
+        The collection file, complete on disk.
 
     Raises
     ------
     ValueError
-        For a time that is not finite, or times out of order.
+        For a time that is not finite, or times out of order (nothing is written).
     """
     times = [float(t) for t, _ in datasets]
     if not all(np.isfinite(times)) or any(b < a for a, b in zip(times, times[1:])):

@@ -104,18 +104,8 @@ def summary_rows(records: list[RunRecord]) -> tuple[list[Column], list[dict[str,
 
 
 def summary_table(records: list[RunRecord]) -> pd.DataFrame:
-    """:func:`summary_rows` as a table whose headers carry the units (``Q [grains/s]``).
-
-    Parameters
-    ----------
-    records : list of RunRecord
-        The runs, in report order.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per run.
-    """
+    """:func:`summary_rows` of ``records`` as a DataFrame, one row per run, whose headers carry
+    the units (``flow_rate_grains_per_s [grains/s]``)."""
     columns, rows = summary_rows(records)
     return pd.DataFrame([[row[c.key] for c in columns] for row in rows], columns=[c.header for c in columns])
 

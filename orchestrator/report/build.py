@@ -18,7 +18,7 @@ from orchestrator.io.atomic import atomic_write_json, atomic_write_text, csv_tex
 from orchestrator.report import html as page
 from orchestrator.report.compare import comparison_sections, distinguishing_label
 from orchestrator.report.fitcheck import janssen_wall_fit, study_fit
-from orchestrator.report.records import collect
+from orchestrator.report.records import RunRecord, collect
 from orchestrator.report.summary import shared_fields, summary_rows, summary_table
 
 #: what a report writes into its folder (anything else there is left alone)
@@ -46,6 +46,14 @@ def clean_output(out: Path) -> None:
             shutil.rmtree(out / name, ignore_errors=True)
         for name in REPORT_FILES:
             (out / name).unlink(missing_ok=True)
+
+
+def run_heading(record: RunRecord, records: list[RunRecord]) -> str:
+    """``name (engine)``, and what tells it apart from the other runs of the same scene name."""
+    namesakes = [r for r in records if r.scene.name == record.scene.name]
+    if len(namesakes) < 2:
+        return record.label
+    return f"{record.label}: {distinguishing_label(record, namesakes, skip=('engine',))}"
 
 
 def build_report(
@@ -108,6 +116,6 @@ def build_report(
         studies=[page.study_html(s, f, out) for s, f in zip(studies, study_fits)],
         comparisons=[page.section_html(s) for s in sections],
         fits=fits,
-        runs=[page.run_html(r, out, f"{r.label}: {distinguishing_label(r, records)}") for r in records],
+        runs=[page.run_html(r, out, run_heading(r, records)) for r in records],
     )
     return atomic_write_text(out / "index.html", text)

@@ -30,6 +30,7 @@ from matplotlib.figure import Figure
 from orchestrator.report import figures
 from orchestrator.report.fitcheck import FitQuality, beverloo_annulus_flag, chi2_flag, stderr_flags
 from orchestrator.report.records import RunRecord
+from orchestrator.report.summary import differing_fields
 from orchestrator.report.units import metric_unit, with_unit
 from orchestrator.scene import Scene, SiloGeometry
 from orchestrator.scene.derived import semi_analytic_reference
@@ -192,7 +193,7 @@ def channel_sections(records: list[RunRecord]) -> list[Section]:
     channel = [r for r in records if r.profile is not None and r.scene.geometry.kind == "channel"]
     for flow in sorted({r.scene.geometry.flow for r in channel}):
         runs = [r for r in channel if r.scene.geometry.flow == flow]
-        names = [f"{r.scene.engine}: {distinguishing_label(r, runs)}" if len(runs) > 1 else r.label for r in runs]
+        names = [distinguishing_label(r, runs) if len(runs) > 1 else r.label for r in runs]
         curves = {n: (r.profile["y"].to_numpy(), r.profile["u"].to_numpy()) for n, r in zip(names, runs)}
         references = {n: semi_analytic_profile(r.scene) for n, r in zip(names, runs)}
         errors = {n: _profile_error(*curves[n], references[n]) for n in names}
@@ -277,11 +278,13 @@ def dem_cost_sections(records: list[RunRecord]) -> list[Section]:
     return sections
 
 
-def distinguishing_label(record: RunRecord, group: list[RunRecord], prefix: str = "") -> str:
-    """``cells=64, δ=1e-06``: the scene fields (starting with ``prefix``) that differ within
-    ``group``, as ``record`` has them; the run's hash when none does."""
-    keys = [k for k in record.fields if k.startswith(prefix) and k not in FREE_FIELDS
-            and len({repr(r.fields.get(k)) for r in group}) > 1]
+def distinguishing_label(record: RunRecord, group: list[RunRecord], prefix: str = "",
+                         skip: tuple[str, ...] = (), limit: int = 4) -> str:
+    """``cells=64, δ=1e-06``: the scene fields (starting with ``prefix``, not in ``skip``) that
+    differ within ``group`` (:func:`~orchestrator.report.summary.differing_fields`), as ``record``
+    has them, at most ``limit`` of them; the run's hash when none does."""
+    keys = [k for k in differing_fields(group)
+            if k.startswith(prefix) and k not in skip + FREE_FIELDS and k in record.fields]
     short = {"numerics.regularisation.delta": "δ"}
 
     def text(key: str) -> str:
@@ -289,4 +292,5 @@ def distinguishing_label(record: RunRecord, group: list[RunRecord], prefix: str 
         name = short.get(key, key.rsplit(".", 1)[-1])
         return f"{name}={value:g}" if isinstance(value, float) else f"{name}={value}"
 
-    return ", ".join(map(text, keys)) or record.path.name[-6:]
+    shown = ", ".join(map(text, keys[:limit])) + (", …" if len(keys) > limit else "")
+    return shown or record.path.name[-6:]

@@ -54,12 +54,10 @@ class Column:
 
 
 def differing_fields(records: list[RunRecord]) -> list[str]:
-    """The scene fields (dotted) whose values are not the same in every run, engine first.
-
-    A field that some runs lack (another geometry's) counts as differing.
-    """
+    """The scene fields (dotted) whose values are not the same in every run that has them, engine
+    first (a field only some runs have, such as another geometry's, differs only among those)."""
     keys = dict.fromkeys(k for r in records for k in r.fields if k not in IGNORED_FIELDS)
-    differing = [k for k in keys if len({repr(r.fields.get(k)) for r in records}) > 1]
+    differing = [k for k in keys if len({repr(r.fields[k]) for r in records if r.fields.get(k) is not None}) > 1]
     return sorted(differing, key=lambda k: (k != "engine", k))
 
 

@@ -111,3 +111,34 @@ def browser(tmp_path_factory):
 
         yield view
         context.close()
+
+
+@pytest.fixture(scope="session")
+def silo_run(tmp_path_factory):
+    """A short real LIGGGHTS discharge of silo_small with particle VTK files: (scene, RunResult)."""
+    if shutil.which("liggghts") is None:
+        pytest.skip("liggghts not installed")
+    from orchestrator.execute import execute
+    from orchestrator.scene import load_scene
+
+    scene = load_scene(SCENES / "silo_small.toml", [
+        "outputs=['flow_rate', 'orifice_packing', 'velocity_profiles', 'particles_vtk']",
+        "numerics.duration=0.05", "numerics.output_interval=0.01"])
+    return scene, execute(scene, tmp_path_factory.mktemp("silo"))
+
+
+#: time steps of the LIGGGHTS collisions of :func:`collisions`, as fractions of t_c
+COLLISION_STEP_FRACTIONS = (0.04, 0.02, 0.01)
+
+
+@pytest.fixture(scope="session")
+def collisions(tmp_path_factory) -> list[Path]:
+    """The LIGGGHTS binary collision at three time steps (seconds each): a DEM accuracy page."""
+    if shutil.which("liggghts") is None:
+        pytest.skip("liggghts not installed")
+    from orchestrator.execute import execute
+    from orchestrator.scene import load_scene
+
+    root = tmp_path_factory.mktemp("collisions")
+    return [execute(load_scene(SCENES / "collision_liggghts.toml", [f"numerics.time_step_fraction={f}"]), root).run_dir
+            for f in COLLISION_STEP_FRACTIONS]

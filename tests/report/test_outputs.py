@@ -59,17 +59,6 @@ def test_pvd_lists_files_with_their_times(tmp_path):
         write_pvd(tmp_path / "bad.pvd", [(math.nan, "a.vtp")])
 
 
-@pytest.fixture(scope="module")
-def silo_run(tmp_path_factory):
-    """A short real LIGGGHTS discharge of silo_small with particle VTK files."""
-    if shutil.which("liggghts") is None:
-        pytest.skip("liggghts not installed")
-    scene = load_scene(SCENES / "silo_small.toml", [
-        "outputs=['flow_rate', 'orifice_packing', 'velocity_profiles', 'particles_vtk']",
-        "numerics.duration=0.05", "numerics.output_interval=0.01"])
-    return scene, execute(scene, tmp_path_factory.mktemp("silo"))
-
-
 def test_flow_table_has_one_time_column_since_the_opening(silo_run):
     scene, result = silo_run
     flow = pd.read_csv(result.run_dir / "tables" / "flow.csv")

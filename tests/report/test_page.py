@@ -113,3 +113,17 @@ def test_nothing_to_report_is_a_clear_error(results, tmp_path):
     res = grainflow("report", "--root", str(results.root), "--where", "engine = 'liggghts'",
                     "--out", str(tmp_path / "none"), cwd=tmp_path)
     assert res.returncode == 2 and "nothing to report" in res.stderr
+
+
+def test_liggghts_runs_report_with_their_own_figures_and_a_dem_accuracy_page(silo_run, collisions, tmp_path, browser):
+    page = build_report([silo_run[1].run_dir, *collisions], tmp_path / "dem")
+    view = browser(page)
+    assert view.broken == [] and view.console_errors == []
+    silo_figures = sorted(p.stem for p in (silo_run[1].run_dir / "figures").glob("*.png"))
+    assert silo_figures and {i["alt"] for i in view.images} >= set(silo_figures)
+    text = page.read_text()
+    # the finest step is the reference: its own deviation is 0, the others' are measured against it
+    assert "Accuracy against cost (DEM): collision_liggghts" in text
+    assert "from the finest run (time_step_fraction=0.01)" in text
+    table = pd.read_csv(page.parent / "summary.csv")
+    assert {"numerics.time_step_fraction", "restitution_measured [1]", "flow_rate_grains_per_s [grains/s]"} <= set(table.columns)

@@ -11,8 +11,8 @@ from scipy.stats import chi2
 from orchestrator.catalogue.row import flatten
 from orchestrator.paths import SCENES
 from orchestrator.report.compare import beverloo_sections
-from orchestrator.report.fitcheck import beverloo_annulus_flag, chi2_flag, janssen_wall_fit, stderr_flags
-from orchestrator.report.records import RunRecord
+from orchestrator.report.fitcheck import beverloo_annulus_flag, chi2_flag, janssen_wall_fit, stderr_flags, study_fit
+from orchestrator.report.records import RunRecord, StudyRecord
 from orchestrator.scene import load_scene
 from orchestrator.theory.silo import beverloo_flow_rate
 
@@ -107,3 +107,44 @@ def test_beverloo_fit_of_a_clogging_orifice_is_flagged():
 def test_beverloo_annulus_must_be_thinner_than_the_smallest_orifice(k, flagged):
     d = 1e-3
     assert (beverloo_annulus_flag(k, d, 4 * d) is not None) is flagged
+
+
+def study_record(fit: dict, records: list[RunRecord]) -> StudyRecord:
+    return StudyRecord(Path("studies/sweep-000000000000"), "sweep", ["geometry.fill_height"], fit,
+                       [r.path for r in records], [])
+
+
+def test_a_study_s_janssen_q_of_h_fit_beyond_its_fill_heights_is_flagged():
+    """H0 larger than every fill height run: Q never saturated, H0 is not measured."""
+    records = [RunRecord(Path(f"silo-{h}"), load_scene(SCENES / "silo_thesis.toml", [f"geometry.fill_height={h}"]),
+                         {"status": "ok"}, {}, {}) for h in (0.004, 0.006, 0.008)]
+    fit = {"law": "janssen", "params": {"Q0": 900.0, "H0": 0.02}, "stderr": {"Q0": 30.0, "H0": 0.004},
+           "chi2_reduced": 0.8, "n_points": 3, "absolute_sigma": True}
+    quality = study_fit(study_record(fit, records), records)
+    assert quality.flags == ["H0 = 0.02 outside the data range [0, 0.008]: the flow rate does not "
+                             "saturate within the fill heights run"]
+    fit["params"]["H0"] = 0.003
+    fit["stderr"]["H0"] = 0.0003
+    assert study_fit(study_record(fit, records), records).flags == []
+
+
+def test_a_study_without_enough_runs_shows_why_it_has_no_fit():
+    quality = study_fit(study_record({"law": "beverloo", "error": "needs at least 3 successful silo runs"}, []), [])
+    assert quality.flagged and "needs at least 3" in quality.flags[0]
+
+
+def test_the_page_flags_a_bad_run_fit_at_the_top(silo_run, tmp_path):
+    """A run folder whose metrics hold the issue's Janssen fit: banner, red row, the reasons."""
+    import json
+    import shutil
+
+    from orchestrator.report import build_report
+
+    run = shutil.copytree(silo_run[1].run_dir, tmp_path / silo_run[1].run_dir.name)
+    metrics = json.loads((run / "metrics.json").read_text())
+    metrics.update(janssen_sigma_sat_pa=40.0, janssen_sigma_sat_stderr_pa=30.0, janssen_length_m=0.02,
+                   janssen_length_stderr_m=0.03, janssen_fit_chi2_reduced=88.0, janssen_fill_height_m=0.0135)
+    (run / "metrics.json").write_text(json.dumps(metrics))
+    page = build_report([run], tmp_path / "report").read_text()
+    assert "⚠ 1 of 1 fits flagged" in page and 'class="flagged"' in page
+    assert "outside the data range" in page and "χ²_red = 88 (unweighted)" in page

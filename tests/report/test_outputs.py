@@ -93,7 +93,7 @@ def test_fem_fields_have_their_scales_beside_them(tmp_path):
     assert (result.run_dir / "work" / "fields.xdmf").is_file()
     geo = scene.geometry
     assert scales["length_m"] == geo.height and scales["velocity_m_per_s"] == geo.plate_velocity
-    assert scales["stress_pa"] == geo.pressure and scales["time_s"] == pytest.approx(geo.height / geo.plate_velocity)
+    assert scales["stress_pa"] == geo.pressure
 
 
 def _real_runs(results, tmp_path_factory, silo_run) -> dict[str, dict]:

@@ -48,14 +48,15 @@ FIELDS_SCALE_FILE = "fields_scale.json"
 
 
 def field_scales(scene: Scene) -> dict[str, Any]:
-    """The scales of the dimensionless XDMF fields (x = x* H, u = u* U, p = p* P0, t = t* H/U).
+    """The scales of the dimensionless XDMF fields: x = x* H, u = u* U, p = p* P0 (its times are
+    already in s).
 
     U is U0 (Couette, §5.3.1), sqrt(-K H/ρs) (Poiseuille, §5.4.1) or U_max (inlet, §4.4).
 
     Returns
     -------
     dict
-        ``length_m``, ``velocity_m_per_s``, ``stress_pa``, ``time_s`` and a ``note``.
+        ``length_m``, ``velocity_m_per_s``, ``stress_pa``, and a ``note`` saying how to use them.
     """
     geo = scene.geometry
     if geo.flow == "couette":
@@ -65,9 +66,8 @@ def field_scales(scene: Scene) -> dict[str, Any]:
     else:
         velocity = geo.inflow_velocity
     return {"length_m": geo.height, "velocity_m_per_s": velocity, "stress_pa": geo.pressure,
-            "time_s": geo.height / velocity if velocity else None,
-            "note": "fields.xdmf is dimensionless: multiply coordinates by length_m, u by "
-                    "velocity_m_per_s, p and stresses by stress_pa, times by time_s"}
+            "note": "fields.xdmf is dimensionless: multiply its coordinates by length_m, u by "
+                    "velocity_m_per_s, p and stresses by stress_pa; its times are in s"}
 
 
 def _timed_solve(solve: Any, case: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:

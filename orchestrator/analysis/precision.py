@@ -40,6 +40,10 @@ MIN_BATCHES = 10
 MAX_BATCHES = 30
 #: Confidence level of the reported interval.
 CONFIDENCE = 0.95
+#: A running discharge stops once its interval is within this fraction of the target: the samples
+#: that still arrive before it ends (the chunk in flight, the engine's polling lag) move the MSER
+#: window and the batch edges a little, and the interval the run reports must still meet the target.
+STOP_MARGIN = 0.9
 
 
 @dataclass(frozen=True)
@@ -223,3 +227,69 @@ def discharge_precision(t: ArrayLike, count: ArrayLike, target: float = math.inf
     rates = sampled_rates(t, count, window.start, window.end)
     rate = batch_means(rates) if rates.size >= 2 * MIN_BATCHES else None
     return DischargePrecision(window, rate, target)
+
+
+def stop_discharge(t: ArrayLike, count: ArrayLike, target: float) -> Optional[DischargePrecision]:
+    """The precision of a running discharge if it may stop now (within STOP_MARGIN of ``target``),
+    else None. Every engine asks this between two chunks of a discharge with a target precision.
+
+    Parameters
+    ----------
+    t, count : array_like
+        The flow record so far: sample times [s] (uniform interval) and the cumulative count.
+    target : float
+        ``numerics.target_precision``, relative 95 % half-width of Q, > 0.
+    """
+    if np.size(t) < 2 * MIN_BATCHES:
+        return None
+    precision = discharge_precision(t, count, STOP_MARGIN * target)
+    return precision if precision.reached else None
+
+
+@dataclass(frozen=True)
+class EarlyStop:
+    """How a discharge with a target precision ended, in the metric names every engine writes.
+
+    Attributes
+    ----------
+    target : float
+        ``numerics.target_precision`` (relative 95 % half-width of Q).
+    planned : float
+        ``numerics.duration``, the upper bound of the discharge [s].
+    simulated : float
+        Discharge actually simulated [s after the opening].
+    wall_seconds : float
+        Wall-clock time of the simulated discharge [s].
+    decided_at : float or None
+        When the target was reached [s after the opening]; None if it never was.
+    relative_ci95_at_decision : float or None
+        The relative half-width that met the target then.
+    """
+
+    target: float
+    planned: float
+    simulated: float
+    wall_seconds: float
+    decided_at: Optional[float] = None
+    relative_ci95_at_decision: Optional[float] = None
+
+    def metrics(self) -> dict[str, object]:
+        """``stopped_early``, ``stop_reason``, the decision, simulated and saved times [s]."""
+        stopped = self.decided_at is not None
+        saved = max(0.0, self.planned - self.simulated)
+        # the discharge runs at a steady wall-clock cost per simulated second (recycling keeps N)
+        wall_saved = self.wall_seconds / self.simulated * saved if self.simulated > 0 else 0.0
+        return {
+            "stopped_early": stopped,
+            "stop_reason": (f"Q known to ±{self.relative_ci95_at_decision:.3g} (target "
+                            f"{self.target:g}) at t = {self.decided_at:.4g} s" if stopped else
+                            f"numerics.duration = {self.planned:g} s ran out before Q was known to "
+                            f"±{self.target:g}"),
+            "stop_decision_time_s": self.decided_at,
+            "stop_decision_relative_ci95": self.relative_ci95_at_decision,
+            "discharge_simulated_s": self.simulated,
+            "discharge_planned_s": self.planned,
+            "discharge_time_saved_s": saved,
+            "discharge_wall_seconds": self.wall_seconds,
+            "wall_seconds_saved_estimate": wall_saved,
+        }

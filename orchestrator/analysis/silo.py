@@ -332,7 +332,8 @@ def discharge_metrics(scene: Scene, run: RunDirectory, flow: Optional[pd.DataFra
     metrics: dict[str, Any] = {}
     window: Optional[Window] = None
     if flow is not None:
-        flow_part, window = flow_metrics(run, flow)
+        target = scene.numerics.target_precision
+        flow_part, window = flow_metrics(run, flow, math.inf if target is None else target)
         metrics.update(flow_part)
     if series is not None:
         metrics.update(particle_metrics(scene, run, series, t_open, window))

@@ -332,6 +332,11 @@ class Numerics(_Strict):
     wall_time_limit: Optional[_bounded(1e-3, 1e7, unit="s")] = Field(
         None, description="stop the solver after this many wall-clock seconds (a failure)"
     )
+    # below 0.1 % a silo run needs ~10⁶ decorrelated grains: beyond any run this machine does
+    target_precision: Optional[_bounded(1e-3, 0.5)] = Field(
+        None, description="DEM silo: stop the discharge once Q is known to this relative 95 % "
+        "half-width (0.03: ±3 %); duration is then the upper bound"
+    )
 
 
 # --------------------------------------------------------------------------- scene
@@ -450,6 +455,8 @@ def _cross_field_problems(scene: Scene) -> list[str]:
                     )
     if isinstance(geo, SiloGeometry):
         problems += _silo_problems(geo, mat.diameter)
+    if scene.numerics.target_precision is not None:
+        problems += _precision_problems(scene)
     if isinstance(geo, ChannelGeometry):
         problems += _channel_problems(geo, scene)
     if scene.rheology.mu_2 <= scene.rheology.mu_s:
@@ -493,6 +500,21 @@ def _silo_problems(geo: SiloGeometry, d: float) -> list[str]:
         )
     if geo.height < 4 * d:
         problems.append(f"geometry.height = {geo.height:g} m: must be at least 4 d ({4 * d:g} m)")
+    return problems
+
+
+def _precision_problems(scene: Scene) -> list[str]:
+    """A target precision is the precision of a steady discharge rate: it needs one."""
+    target = f"numerics.target_precision = {scene.numerics.target_precision:g}"
+    if not isinstance(scene.geometry, SiloGeometry):
+        return [f"{target}: only silo discharges stop at a target precision "
+                f"(geometry.kind = '{scene.geometry.kind}')"]
+    problems = []
+    if not scene.wants(Output.FLOW_RATE):
+        problems.append(f"{target}: the precision is that of the flow rate; add 'flow_rate' to outputs")
+    if not scene.has(Effect.RECYCLING):
+        problems.append(f"{target}: without 'recycling' the silo empties and Q has no steady value "
+                        "to converge to; add 'recycling' to effects")
     return problems
 
 

@@ -55,6 +55,13 @@ INT32_MAX = 2**31 - 1
 SEED_CEILING = INT32_MAX - 10**6
 #: Samples of the cumulative count over the discharge, and default particle snapshots.
 FLOW_SAMPLES = 500
+#: The flow record silo.in.j2 writes (fix print), one row a sample: time count mass atoms inside.
+FLOW_FILE = "flow.txt"
+#: The control file a discharge with a target precision reads after every chunk: grainflow writes
+#: STOP_FILE_STOP into it once Q is known well enough (the deck stays runnable by hand).
+STOP_FILE = "stop.in"
+STOP_FILE_IDLE = "# grainflow writes 'variable grainflow_stop equal 1' here to end the discharge\n"
+STOP_FILE_STOP = "variable grainflow_stop equal 1\n"
 DEFAULT_SNAPSHOTS = 100
 #: The particle dump of a silo run, in its work folder.
 DUMP_FILE = "dump.grains"
@@ -176,6 +183,7 @@ class SiloPlan:
     side_walls: tuple[SideWall, ...]
     levels: geom.SiloLevels
     processors: tuple[int, int, int]
+    target_precision: Optional[float]  # relative 95 % half-width of Q that ends the discharge
 
     @property
     def simulated_time(self) -> float:
@@ -408,6 +416,9 @@ class SiloSettings(DeckSettings):
     flow_rate: bool
     flow_every: int
     recycling: bool
+    flow_file: str
+    stop_file: Optional[str]  # control file read after every chunk (a target precision); None: none
+    target_precision: Optional[float]
     dump: bool
     dump_columns: tuple[str, ...]
     dump_every: int
@@ -489,8 +500,11 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         discharge_steps=discharge_steps,
         thermo_every=chunk_steps,
         flow_rate=scene.wants(Output.FLOW_RATE),
-        flow_every=max(1, discharge_steps // FLOW_SAMPLES),
+        flow_every=flow_every(discharge_steps, chunk_steps, scene.numerics.target_precision),
         recycling=recycling,
+        flow_file=FLOW_FILE,
+        stop_file=STOP_FILE if scene.numerics.target_precision is not None else None,
+        target_precision=scene.numerics.target_precision,
         dump=bool(columns),
         dump_columns=columns,
         dump_every=max(1, round(interval / dt)),
@@ -502,6 +516,17 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         janssen_steps=janssen_steps,
         janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
     )
+
+
+def flow_every(discharge_steps: int, chunk_steps: int, target_precision: Optional[float]) -> int:
+    """Steps between two samples of the flow record.
+
+    FLOW_SAMPLES over the planned discharge; with a target precision the duration is only an
+    upper bound and the run may stop after a small part of it, so the record is sampled at least
+    once a chunk (the stop is decided once a chunk anyway), however long the bound.
+    """
+    every = max(1, discharge_steps // FLOW_SAMPLES)
+    return every if target_precision is None else min(every, chunk_steps)
 
 
 def template_context(settings: DeckSettings) -> dict[str, Any]:
@@ -529,6 +554,8 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
     files = {}
     if silo.recycling:
         files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
+    if silo.stop_file:
+        files[silo.stop_file] = STOP_FILE_IDLE
     geo = silo.geo
     waves = expected_waves(silo.n_grains, silo.levels, geo.width_x * geo.width_y, scene.material.diameter)
     before_opening = waves * silo.wave_steps + silo.settle_steps  # an estimate: waves vary
@@ -546,5 +573,6 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
         side_walls=silo.side_walls,
         levels=silo.levels,
         processors=silo.processors,
+        target_precision=silo.target_precision,
     )
     return Deck(render("silo.in.j2", silo), plan, files)

@@ -13,12 +13,13 @@ import shutil
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Optional
 
 from orchestrator.engines.base import RunOptions
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.engines.liggghts import limits
-from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, Deck, SiloPlan, build_deck
+from orchestrator.engines.liggghts.deck import DUMP_FILE, FILL_PACKING, FLOW_FILE, STOP_FILE, Deck, SiloPlan, build_deck
+from orchestrator.engines.liggghts.early_stop import PrecisionWatch
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
@@ -101,6 +102,10 @@ class LiggghtsEngine:
         writer_done, cancelled = threading.Event(), threading.Event()
         # LIGGGHTS runs on its own core(s); another one imports the analysis stack and reduces
         # each dump snapshot as soon as it is written, so little is left to do once LIGGGHTS ends
+        watch = _precision_watch(run, deck)
+        if watch is not None:
+            threading.Thread(target=watch.follow, args=(writer_done,), name="grainflow-precision",
+                             daemon=True).start()
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="grainflow-dump") as background:
             live = background.submit(_analyse_while_running, scene, run, deck, writer_done, cancelled)
             try:
@@ -129,8 +134,16 @@ class LiggghtsEngine:
         if isinstance(scene.geometry, CollisionGeometry):
             metrics.update(results.analyse_collision(scene, run))
         else:
-            metrics.update(results.analyse_silo(scene, run, deck, outcome, series))
+            metrics.update(results.analyse_silo(scene, run, deck, outcome, series, watch))
         return metrics
+
+
+def _precision_watch(run: RunDirectory, deck: Deck) -> Optional[PrecisionWatch]:
+    """The watch that ends the discharge at the scene's target precision (None without one)."""
+    plan = deck.plan
+    if not isinstance(plan, SiloPlan) or plan.target_precision is None:
+        return None
+    return PrecisionWatch(run.work / FLOW_FILE, run.work / STOP_FILE, plan.target_precision, plan.discharge_time)
 
 
 def _analyse_while_running(scene: Scene, run: RunDirectory, deck: Deck, writer_done: threading.Event,

@@ -25,8 +25,9 @@ from orchestrator.analysis.collision import collision_metrics
 from orchestrator.analysis.janssen import load_balance, solid_volume, wall_stress_profile
 from orchestrator.analysis.silo import discharge_metrics, silo_probe
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
-from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_FORCE_COLUMN, JANSSEN_FILE, Deck,
+from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOW_FILE, FLOOR_FORCE_COLUMN, JANSSEN_FILE, Deck,
                                               SiloPlan, wall_force_columns)
+from orchestrator.engines.liggghts.early_stop import PrecisionWatch
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
@@ -56,11 +57,13 @@ def _marker(pattern: re.Pattern[str], screen: str, what: str) -> str:
 
 
 def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcome,
-                 series: Optional[SiloSnapshotSeries] = None) -> dict[str, Any]:
+                 series: Optional[SiloSnapshotSeries] = None,
+                 watch: Optional[PrecisionWatch] = None) -> dict[str, Any]:
     """Discharge rate, steady window, N range, orifice packing, v_z profiles and b(z).
 
     ``series`` is the dump already reduced while LIGGGHTS ran (see :func:`reduce_dump`); without
-    it the dump is read now.
+    it the dump is read now. ``watch`` followed a discharge with a target precision: how it
+    ended is added (:class:`~orchestrator.analysis.precision.EarlyStop`).
     """
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
@@ -88,6 +91,8 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
     else:
         series = None
     metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
+    if watch is not None and flow is not None:
+        metrics.update(watch.outcome(float(flow["t"].iloc[-1])).metrics())
     return metrics
 
 
@@ -160,7 +165,7 @@ def outcome_steps(outcome: RunOutcome) -> int:
 def read_flow(run: RunDirectory, t_open: float) -> pd.DataFrame:
     """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt`` (LIGGGHTS's
     ``time`` column kept beside ``t``, the time since the opening at ``t_open`` [s])."""
-    data = np.loadtxt(run.work / "flow.txt", comments="#", ndmin=2)
+    data = np.loadtxt(run.work / FLOW_FILE, comments="#", ndmin=2)
     flow = pd.DataFrame(data, columns=["time", "count", "mass", "atoms", "inside"])
     flow["t"] = flow["time"] - t_open
     return flow

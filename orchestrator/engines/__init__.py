@@ -11,6 +11,7 @@ from orchestrator.errors import InputError
 #: engine name → "module:class"; a new engine is one line here.
 REGISTRY: dict[str, str] = {
     "liggghts": "orchestrator.engines.liggghts:LiggghtsEngine",
+    "native": "orchestrator.engines.native:NativeEngine",
     "fenicsx": "orchestrator.engines.fenicsx:FenicsxEngine",
     "analytic": "orchestrator.engines.analytic:AnalyticEngine",
 }

@@ -1,0 +1,70 @@
+"""The ``native`` engine: grainflow's own soft-sphere DEM (numba), LIGGGHTS's contact law.
+
+It runs the collision and box-silo scenes the ``liggghts`` engine runs, with the same
+``hooke/stiffness`` contacts, and hands its records to the same analysis
+(:mod:`orchestrator.analysis.collision`, :mod:`orchestrator.analysis.silo`), so both write the
+same ``tables/``, ``figures/`` and metric keys. Run directory: ``work/`` holds ``collision.txt``
+or ``flow.txt`` (the engine's raw records), ``logs/native.log`` the run's log.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from orchestrator.engines.base import RunOptions
+from orchestrator.errors import InputError
+from orchestrator.io.rundir import RunDirectory
+from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry
+from orchestrator.scene.derived import derived_summary
+
+#: Outputs the native engine writes; other outputs are refused before the run.
+SUPPORTED_OUTPUTS = frozenset({Output.COLLISION, Output.FLOW_RATE, Output.ORIFICE_PACKING,
+                               Output.VELOCITY_PROFILES})
+
+
+class NativeEngine:
+    """Binary collisions and box silos with grainflow's compiled DEM (``hooke/stiffness``)."""
+
+    name: ClassVar[str] = "native"
+
+    def check(self, scene: Scene) -> None:
+        """Refuse, before anything runs, what the engine does not model.
+
+        Raises
+        ------
+        InputError
+            For a channel geometry, ``material.contact_model = 'hertz'``, the
+            ``rolling_friction`` effect, an output it does not write, or a silo whose grains do
+            not fit the initial lattice.
+        """
+        geo = scene.geometry
+        if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
+            raise InputError(f"geometry.kind = '{geo.kind}': the native engine runs silo and collision")
+        mat = scene.material
+        if mat.contact_model != "hooke":
+            raise InputError(f"material.contact_model = '{mat.contact_model}': the native engine has only "
+                             "'hooke' (LIGGGHTS hooke/stiffness); use engine = 'liggghts' for 'hertz'")
+        if scene.has(Effect.ROLLING_FRICTION):
+            raise InputError("effects: 'rolling_friction' is not modelled by the native engine (LIGGGHTS's "
+                             "'cdt' model is not reproduced); remove it or use engine = 'liggghts'")
+        unsupported = sorted(o.value for o in scene.outputs if o not in SUPPORTED_OUTPUTS)
+        if unsupported:
+            raise InputError(f"outputs: {', '.join(unsupported)} not written by the native engine (it writes "
+                             f"{', '.join(sorted(o.value for o in SUPPORTED_OUTPUTS))})")
+        if isinstance(geo, SiloGeometry):
+            from orchestrator.engines.native.silo import check_silo
+
+            check_silo(scene)
+
+    def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
+        """Simulate ``scene`` into ``run``; returns the metrics (SolverError on a failed run)."""
+        metrics: dict[str, Any] = {"engine": self.name, "np": 1, "contact": derived_summary(scene)}
+        if isinstance(scene.geometry, CollisionGeometry):
+            from orchestrator.engines.native.collision import run_collision
+
+            metrics.update(run_collision(scene, run))
+        else:
+            from orchestrator.engines.native.silo import run_silo
+
+            metrics.update(run_silo(scene, run, options))
+        return metrics

@@ -1,0 +1,201 @@
+"""A DEM system: the grains' state, their contact law and walls, and the compiled time loop.
+
+Scenes are turned into a :class:`DemSystem` by :mod:`.collision` and :mod:`.silo`; tests build
+one directly to set up verification cases (oblique impacts, a sliding sphere).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orchestrator.engines.native import kernels
+from orchestrator.scene.derived import DemContact, PairContact
+
+#: A run stops (SolverError) when an overlap exceeds this fraction of the diameter.
+MAX_OVERLAP_OVER_D = 0.2
+#: What each status of :func:`kernels.advance` means, for error messages.
+STATUS_TEXT = {
+    kernels.OK: "ok",
+    kernels.NOT_FINITE: "a position became NaN or infinite (time step too large for the contact stiffness?)",
+    kernels.OVERLAP: f"an overlap exceeded {MAX_OVERLAP_OVER_D:g} d (contacts too soft or grains created overlapping)",
+    kernels.LOST: "a grain left the domain (lost grain)",
+}
+
+
+@dataclass(frozen=True)
+class PairLaw:
+    """One pair type's ``hooke/stiffness`` parameters: k_n, k_t [N/m]; γ_n, γ_t per unit m_ij
+    [1/s] (LIGGGHTS's non-absolute damping); µ; ``friction`` False skips the tangential force."""
+
+    kn: float
+    kt: float
+    gamma_n: float
+    gamma_t: float
+    mu: float
+    friction: bool
+
+    @classmethod
+    def from_pair(cls, pair: PairContact, mu: float, friction: bool) -> "PairLaw":
+        """The law of a pair type derived by :func:`orchestrator.scene.derived.dem_contact`."""
+        return cls(pair.kn, pair.kt, pair.gamma_n, pair.gamma_t, mu if friction else 0.0, friction)
+
+
+@dataclass(frozen=True)
+class Wall:
+    """One wall element: ``kind`` one of kernels.PLANE, FLOOR, RIM and its 4 parameters."""
+
+    kind: int
+    parameters: tuple[float, float, float, float]
+
+    @classmethod
+    def plane(cls, axis: int, position: float) -> "Wall":
+        """The two-sided plane x_axis = position [m] (axis 0, 1, 2 for x, y, z)."""
+        return cls(kernels.PLANE, (float(axis), position, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class RunReport:
+    """What one :meth:`DemSystem.run` call did."""
+
+    status: int
+    steps: int
+    builds: int
+    max_overlap_over_d: float
+    samples: NDArray[np.float64]  # (rows, 5): t, count, mass, atoms, inside
+    trace: NDArray[np.float64]  # (steps, k, 9): x, v, ω of the first k grains
+
+
+@dataclass
+class DemSystem:
+    """Grains (positions [m], velocities [m/s], angular velocities [rad/s], radii [m], masses [kg]),
+    two pair laws (row 0 grain–grain, row 1 grain–wall), walls and the numerical settings."""
+
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    radius: NDArray[np.float64]
+    mass: NDArray[np.float64]
+    grain_grain: PairLaw
+    grain_wall: PairLaw
+    dt: float
+    skin: float
+    walls: list[Wall] = field(default_factory=list)
+    hole: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # orifice (x0, x1, y0, y1) for RIM/FLOOR
+    gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotation: bool = False
+    periodic: tuple[bool, bool] = (False, False)
+    box: tuple[float, float] = (1.0, 1.0)  # periodic lengths L_x, L_y [m]
+    bounds: tuple[float, float, float, float, float, float] = (-np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf)
+    lid_closed: bool = False
+    counting: tuple[float, float, float, float, float] = (-np.inf, 0.0, 0.0, 0.0, 0.0)
+    w: Optional[NDArray[np.float64]] = None
+    time: float = 0.0
+    count: float = 0.0
+    counted_mass: float = 0.0
+
+    def __post_init__(self) -> None:
+        n = self.x.shape[0]
+        self.x = np.ascontiguousarray(self.x, dtype=float).reshape(n, 3)
+        self.v = np.ascontiguousarray(self.v, dtype=float).reshape(n, 3)
+        self.w = np.zeros((n, 3)) if self.w is None else np.ascontiguousarray(self.w, dtype=float).reshape(n, 3)
+        self.radius = np.ascontiguousarray(np.broadcast_to(self.radius, (n,)), dtype=float)
+        self.mass = np.ascontiguousarray(np.broadcast_to(self.mass, (n,)), dtype=float)
+        self.alive = np.ones(n, dtype=np.bool_)
+        self.counted = np.zeros(n, dtype=np.bool_)
+        self.f = np.zeros((n, 3))
+        self.tq = np.zeros((n, 3))
+        self.wall_shear = np.zeros((n, max(1, len(self.walls)), 3))
+        self._start = np.zeros(1, dtype=np.int64)
+        self._nbr = np.zeros(0, dtype=np.int64)
+        self._shear = np.zeros((0, 3))
+        self._x_built = np.zeros((n, 3))
+        self._ready = False
+
+    # ------------------------------------------------------------------ kernel arguments
+    def _walls(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        kinds = np.array([w.kind for w in self.walls], dtype=np.int64)
+        params = np.array([w.parameters for w in self.walls], dtype=float).reshape(-1, kernels.WALL_PARAMETERS)
+        return kinds, params
+
+    def _laws(self) -> NDArray[np.float64]:
+        return np.array([[p.kn, p.kt, p.gamma_n, p.gamma_t, p.mu] for p in (self.grain_grain, self.grain_wall)])
+
+    def _common(self) -> tuple:
+        kinds, params = self._walls()
+        return (kinds, params, np.asarray(self.hole, dtype=float), self.wall_shear, self._laws())
+
+    # ------------------------------------------------------------------ operations
+    def set_walls(self, walls: list[Wall]) -> None:
+        """Replace the walls; the contact history of elements kept at the same index stays."""
+        old = self.wall_shear
+        self.walls = list(walls)
+        self.wall_shear = np.zeros((self.x.shape[0], max(1, len(walls)), 3))
+        keep = min(old.shape[1], self.wall_shear.shape[1])
+        self.wall_shear[:, :keep] = old[:, :keep]
+        self._ready = False
+
+    def reset_grains(self, index: NDArray[np.int64]) -> None:
+        """Forget the contact history and counting of grains ``index`` (re-inserted grains)."""
+        self.wall_shear[index] = 0.0
+        self.counted[index] = False
+        self._ready = False
+
+    def rebuild(self) -> None:
+        """Neighbour list now (history carried over) and the forces of the current state,
+        without advancing the shear history (as LIGGGHTS's setup before each run)."""
+        periodic = np.asarray(self.periodic, dtype=np.bool_)
+        box = np.asarray(self.box, dtype=float)
+        self._start, self._nbr, self._shear = kernels.build_neighbours(
+            self.x, self.radius, self.alive, self.skin, periodic, box, self._start, self._nbr, self._shear)
+        self._x_built[:] = self.x
+        kinds, params, hole, wall_shear, laws = self._common()
+        kernels.compute_forces(self.x, self.v, self.w, self.radius, self.mass, self.alive, self.f, self.tq,
+                               self._start, self._nbr, self._shear, kinds, params, hole, wall_shear, laws,
+                               self.grain_grain.friction, self.grain_wall.friction, self.rotation,
+                               np.asarray(self.gravity, dtype=float), periodic, box, self.dt, self.lid_closed,
+                               False)
+        self._ready = True
+
+    def run(self, n_steps: int, sample_every: int = 0, trace_grains: int = 0,
+            max_overlap_over_d: float = MAX_OVERLAP_OVER_D) -> RunReport:
+        """Advance ``n_steps`` steps in one compiled call (it stops early on a failure status)."""
+        if not self._ready:
+            self.rebuild()
+        rows = n_steps // sample_every if sample_every > 0 else 0
+        samples = np.zeros((rows, 5))
+        trace = np.zeros((n_steps if trace_grains else 0, trace_grains, 9))
+        kinds, params, hole, wall_shear, laws = self._common()
+        flags = np.array([self.grain_grain.friction, self.grain_wall.friction, self.rotation, self.lid_closed],
+                         dtype=np.bool_)
+        (status, done, builds, worst, self._start, self._nbr, self._shear, written, self.count,
+         self.counted_mass) = kernels.advance(
+            self.x, self.v, self.w, self.f, self.tq, self.radius, self.mass, self.alive, self.counted,
+            self._x_built, self._start, self._nbr, self._shear, kinds, params, hole, wall_shear, laws, flags,
+            np.asarray(self.gravity, dtype=float), np.asarray(self.periodic, dtype=np.bool_),
+            np.asarray(self.box, dtype=float), np.asarray(self.bounds, dtype=float), self.dt, self.skin, n_steps,
+            max_overlap_over_d, np.asarray(self.counting, dtype=float), self.count, self.counted_mass, samples,
+            sample_every, trace, self.time)
+        self.time += done * self.dt
+        return RunReport(int(status), int(done), int(builds), float(worst), samples[:written], trace[:done])
+
+    # ------------------------------------------------------------------ diagnostics
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy of the live grains [J]."""
+        a = self.alive
+        translational = 0.5 * np.sum(self.mass[a, None] * self.v[a] ** 2)
+        inertia = kernels.INERTIA * self.mass[a] * self.radius[a] ** 2
+        return float(translational + 0.5 * np.sum(inertia[:, None] * self.w[a] ** 2))
+
+    @property
+    def neighbour_pairs(self) -> int:
+        return int(self._nbr.shape[0])
+
+
+def pair_laws(contact: DemContact, friction_gg: tuple[float, bool],
+              friction_gw: tuple[float, bool]) -> tuple[PairLaw, PairLaw]:
+    """Grain–grain and grain–wall laws of a scene's derived contact; ``friction_*`` = (µ, effect on)."""
+    return (PairLaw.from_pair(contact.grain_grain, *friction_gg), PairLaw.from_pair(contact.grain_wall, *friction_gw))
+

@@ -17,15 +17,15 @@ from typing import Any
 import jinja2
 
 import orchestrator
-from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
+from orchestrator.analysis.silo import PACKING_SLAB, orifice_bounds
+from orchestrator.analysis.silo_levels import (  # noqa: F401  (FILL_PACKING: read by the engine and results)
+    DEFAULT_SNAPSHOTS, FILL_PACKING, FLOW_SAMPLES, recycle_chunk_steps)
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
 from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
 from orchestrator.scene.derived import DemContact, dem_contact
 
-#: Packing fraction assumed to turn a fill height into a grain count (random loose–close packing).
-FILL_PACKING = 0.6
 #: Grains are poured in waves, each filling the free space of the fill region up to about this
 #: packing fraction (random sequential insertion jams near 0.38); the fill region reaches at most
 #: FILL_REGION_FACTOR × the expected fill height, and at most MAX_WAVES waves are poured.
@@ -34,14 +34,6 @@ FILL_REGION_FACTOR = 2.5
 MAX_WAVES = 20
 #: Neighbour skin [grain diameters].
 SKIN = 0.25
-#: Recycling step: at most this fraction of N leaves between two re-insertions (N within 1 %).
-RECYCLE_FRACTION = 2e-3
-#: ... and at most this long [s], so grains falling from the deletion level do not reach the catch plane.
-MAX_CHUNK_TIME = 2e-3
-MIN_CHUNK_STEPS = 50
-#: Samples of the cumulative count over the discharge, and default particle snapshots.
-FLOW_SAMPLES = 500
-DEFAULT_SNAPSHOTS = 100
 #: The particle dump of a silo run, in its work folder.
 DUMP_FILE = "dump.grains"
 #: The wall forces of the settled column (output ``janssen_stress``), and how long they are sampled.
@@ -201,16 +193,6 @@ def janssen_columns(side_walls: list[dict[str, Any]]) -> list[str]:
     """Dump columns of the Janssen measurement: height, radius, the floor's vertical force and
     each side wall's :func:`wall_force_columns`."""
     return ["z", "radius", FLOOR_FORCE_COLUMN] + [c for wall in side_walls for c in wall_force_columns(wall)]
-
-
-def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
-    """Steps between two recycling operations: Beverloo's Q (literature C, k) × chunk ≤
-    RECYCLE_FRACTION × N, and chunk ≤ MAX_CHUNK_TIME."""
-    q_estimate = literature_flow_rate(scene, FILL_PACKING)
-    chunk_time = MAX_CHUNK_TIME
-    if q_estimate > 0:
-        chunk_time = min(chunk_time, RECYCLE_FRACTION * n_grains / q_estimate)
-    return max(MIN_CHUNK_STEPS, int(chunk_time / dt))
 
 
 def wave_steps(scene: Scene, levels: geom.SiloLevels, dt: float) -> int:

@@ -9,25 +9,17 @@ LIGGGHTS's edge/corner contact detection would treat as free edges).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from orchestrator.analysis.silo import orifice_bounds
+from orchestrator.analysis.silo_levels import (  # noqa: F401  (the deck's names for the shared levels)
+    CATCH_DEPTH, COUNT_DEPTH, DELETE_DEPTH, DOMAIN_DEPTH, RECYCLE_GAP, RECYCLE_THICKNESS, SiloLevels,
+    expected_grain_count, silo_levels)
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.scene import SiloGeometry
-
-#: Below the floor (in grain diameters): where grains are counted, deleted, and caught.
-COUNT_DEPTH = 1.0
-DELETE_DEPTH = 3.0
-CATCH_DEPTH = 5.0
-DOMAIN_DEPTH = 6.0
-#: Recycled grains are inserted in a layer [H + GAP, H + GAP + THICKNESS] (grain diameters)
-#: above the expected free surface H, capped below the lid.
-RECYCLE_GAP = 2.0
-RECYCLE_THICKNESS = 3.0
 
 
 def rectangle_grid_triangles(xs: NDArray[np.float64], ys: NDArray[np.float64], z: float,
@@ -100,47 +92,6 @@ def write_silo_meshes(geo: SiloGeometry, d: float, folder: Path) -> dict[str, Pa
         "count": counting_triangles(geo, d),
     }
     return {name: atomic_write_text(folder / f"{name}.stl", stl_text(tri, name)) for name, tri in meshes.items()}
-
-
-@dataclass(frozen=True)
-class SiloLevels:
-    """Heights [m] of the silo deck, from the catch plane to the insertion layers."""
-
-    domain_bottom: float
-    catch: float
-    delete_below: float
-    count: float
-    expected_fill: float  # H from n_grains (or the scene's fill_height)
-    fill_top: float  # top of the initial insertion region
-    recycle_bottom: float
-    recycle_top: float
-
-
-def expected_grain_count(geo: SiloGeometry, d: float, packing: float) -> int:
-    """N filling the box to geo.fill_height at packing fraction ``packing`` (or geo.n_grains)."""
-    if geo.n_grains is not None:
-        return geo.n_grains
-    return int(round(packing * geo.width_x * geo.width_y * geo.fill_height / (math.pi * d**3 / 6)))
-
-
-def silo_levels(geo: SiloGeometry, d: float, n_grains: int, packing: float, fill_factor: float) -> SiloLevels:
-    """Levels of the deck: N grains settle to ``packing``; they are poured into a region up to
-    ``fill_factor`` × the expected fill height (at most the box top)."""
-    grain_volume = math.pi * d**3 / 6
-    area = geo.width_x * geo.width_y
-    expected = geo.fill_height or n_grains * grain_volume / (packing * area)
-    top = geo.height - d / 2
-    recycle_bottom = min(expected + RECYCLE_GAP * d, top - d)
-    return SiloLevels(
-        domain_bottom=-DOMAIN_DEPTH * d,
-        catch=-CATCH_DEPTH * d,
-        delete_below=-DELETE_DEPTH * d,
-        count=-COUNT_DEPTH * d,
-        expected_fill=expected,
-        fill_top=min(top, max(fill_factor * expected, expected + RECYCLE_GAP * d)),
-        recycle_bottom=recycle_bottom,
-        recycle_top=min(recycle_bottom + RECYCLE_THICKNESS * d, top),
-    )
 
 
 def processor_grid(np_: int, width_x: float, width_y: float) -> tuple[int, int, int]:

@@ -407,13 +407,14 @@ def build_neighbours(x, rad, alive, skin, periodic, box, old_start, old_nbr, old
 @njit(cache=True)
 def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shear, wall_kind, wall_par, hole,
             wall_shear, pp, flags, gravity, periodic, box, bounds, dt, skin, n_steps, max_overlap,
-            counting, count, counted_mass, samples, sample_every, trace, time0):
+            counting, count, counted_mass, samples, sample_every, step0, trace, time0):
     """Run up to ``n_steps`` velocity-Verlet steps (``flags`` = friction_gg, friction_gw, rotation,
     lid_closed). Forces in ``f``/``tq`` must be those of the current state on entry.
 
     ``counting`` = (level, x0, x1, y0, y1): grains whose centre falls below the level inside that
     footprint are counted once, added to the running ``count`` and ``counted_mass`` [kg];
-    ``samples`` rows (t, count, mass, atoms, inside) are filled every ``sample_every`` steps;
+    ``samples`` rows (t, count, mass, atoms, inside) are filled on the steps that are multiples
+    of ``sample_every`` counting from ``step0`` (the steps already run) and the clock from ``time0``;
     ``trace`` rows of (x, v, ω) of its first grains every step (shape (n_steps, k, 9), k = 0 for
     none). ``bounds`` (xlo, xhi, ylo, yhi, zlo, zhi) outside which a grain is lost.
 
@@ -488,7 +489,7 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
                 trace[step, t, 3 + a] = v[t, a]
                 trace[step, t, 6 + a] = w[t, a]
         done = step + 1
-        if sample_every > 0 and done % sample_every == 0 and written < samples.shape[0]:
+        if sample_every > 0 and (step0 + done) % sample_every == 0 and written < samples.shape[0]:
             atoms = 0
             inside = 0
             for i in range(n):

@@ -93,6 +93,7 @@ class DemSystem:
     counting: tuple[float, float, float, float, float] = (-np.inf, 0.0, 0.0, 0.0, 0.0)
     w: Optional[NDArray[np.float64]] = None
     time: float = 0.0
+    steps: int = 0
     count: float = 0.0
     counted_mass: float = 0.0
 
@@ -141,6 +142,9 @@ class DemSystem:
         """Forget the contact history and counting of grains ``index`` (re-inserted grains)."""
         self.wall_shear[index] = 0.0
         self.counted[index] = False
+        self._shear[np.isin(self._nbr, index)] = 0.0
+        for i in index:
+            self._shear[self._start[i]:self._start[i + 1]] = 0.0
         self._ready = False
 
     def rebuild(self) -> None:
@@ -164,7 +168,7 @@ class DemSystem:
         """Advance ``n_steps`` steps in one compiled call (it stops early on a failure status)."""
         if not self._ready:
             self.rebuild()
-        rows = n_steps // sample_every if sample_every > 0 else 0
+        rows = n_steps // sample_every + 1 if sample_every > 0 else 0
         samples = np.zeros((rows, 5))
         trace = np.zeros((n_steps if trace_grains else 0, trace_grains, 9))
         kinds, params, hole, wall_shear, laws = self._common()
@@ -177,8 +181,9 @@ class DemSystem:
             np.asarray(self.gravity, dtype=float), np.asarray(self.periodic, dtype=np.bool_),
             np.asarray(self.box, dtype=float), np.asarray(self.bounds, dtype=float), self.dt, self.skin, n_steps,
             max_overlap_over_d, np.asarray(self.counting, dtype=float), self.count, self.counted_mass, samples,
-            sample_every, trace, self.time)
+            sample_every, self.steps, trace, self.time)
         self.time += done * self.dt
+        self.steps += int(done)
         return RunReport(int(status), int(done), int(builds), float(worst), samples[:written], trace[:done])
 
     # ------------------------------------------------------------------ diagnostics

@@ -15,7 +15,8 @@ from orchestrator.engines.base import RunOptions
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry
-from orchestrator.scene.derived import derived_summary
+from orchestrator.scene.derived import dem_contact, derived_summary
+from orchestrator.scene.model import VERLET_STABILITY_FRACTION
 
 #: Outputs the native engine writes; other outputs are refused before the run.
 SUPPORTED_OUTPUTS = frozenset({Output.COLLISION, Output.FLOW_RATE, Output.ORIFICE_PACKING,
@@ -34,8 +35,9 @@ class NativeEngine:
         ------
         InputError
             For a channel geometry, ``material.contact_model = 'hertz'``, the
-            ``rolling_friction`` effect, an output it does not write, or a silo whose grains do
-            not fit the initial lattice.
+            ``rolling_friction`` effect, a time step at or above the Verlet stability limit
+            (2/π) t_c, an output it does not write, or a silo whose grains do not fit the initial
+            lattice.
         """
         geo = scene.geometry
         if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
@@ -47,6 +49,11 @@ class NativeEngine:
         if scene.has(Effect.ROLLING_FRICTION):
             raise InputError("effects: 'rolling_friction' is not modelled by the native engine (LIGGGHTS's "
                              "'cdt' model is not reproduced); remove it or use engine = 'liggghts'")
+        contact = dem_contact(scene)
+        stable = VERLET_STABILITY_FRACTION * contact.min_contact_time
+        if contact.time_step >= stable:
+            raise InputError(f"numerics.time_step = {contact.time_step:g} s: velocity Verlet needs dt < "
+                             f"(2/π) t_c = {stable:g} s (shorter contact time {contact.min_contact_time:g} s)")
         unsupported = sorted(o.value for o in scene.outputs if o not in SUPPORTED_OUTPUTS)
         if unsupported:
             raise InputError(f"outputs: {', '.join(unsupported)} not written by the native engine (it writes "

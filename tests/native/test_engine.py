@@ -1,0 +1,88 @@
+"""The native engine through the pipeline: what it refuses, the collision scene's metrics, and the
+cross-check of the binary collision against a real LIGGGHTS run."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from orchestrator.engines import get_engine
+from orchestrator.errors import InputError
+from orchestrator.execute import execute
+from orchestrator.scene import scene_from_dict
+from orchestrator.scene.loading import read_toml
+from orchestrator.paths import SCENES
+
+from .conftest import requires_liggghts, scene
+
+#: The metric keys both DEM engines give a collision scene.
+COLLISION_KEYS = {"restitution_requested", "restitution_measured", "contact_time_requested",
+                  "contact_time_measured", "restitution_relative_error", "contact_time_relative_error"}
+
+
+def test_registry_builds_the_native_engine():
+    assert get_engine("native").name == "native"
+
+
+def _raw(name: str) -> dict:
+    raw = read_toml(SCENES / f"{name}.toml")
+    raw["engine"] = "native"
+    return raw
+
+
+def test_hertz_is_refused_naming_the_field():
+    raw = _raw("collision_native")
+    del raw["material"]["contact_time"]
+    raw["material"].update(contact_model="hertz", youngs_modulus=1e7)
+    with pytest.raises(InputError, match="material.contact_model = 'hertz'"):
+        get_engine("native").check(scene_from_dict(raw))
+
+
+def test_rolling_friction_is_refused_naming_the_effect():
+    raw = _raw("silo_small_native")
+    raw["effects"] = [*raw["effects"], "rolling_friction"]
+    with pytest.raises(InputError, match="'rolling_friction'"):
+        get_engine("native").check(scene_from_dict(raw))
+
+
+def test_outputs_the_engine_does_not_write_are_refused():
+    with pytest.raises(InputError, match="janssen_stress"):
+        get_engine("native").check(scene("silo_small_native", 'outputs=["janssen_stress"]'))
+
+
+def test_too_many_grains_for_the_box_are_refused():
+    with pytest.raises(InputError, match="geometry.n_grains"):
+        get_engine("native").check(scene("silo_small_native", "geometry.n_grains=5000"))
+
+
+@pytest.mark.parametrize("target", ["grain", "wall"])
+def test_collision_scene_gives_the_liggghts_metric_keys(tmp_path, target):
+    """Through execute(): e_n within 0.3 % (the metric interpolates the velocity at the separation,
+    an O(dt) reading: +0.23 % at t_c/100) and t_c within 0.1 %."""
+    m = execute(scene("collision_native", f'geometry.target="{target}"'), tmp_path).metrics
+    assert COLLISION_KEYS <= set(m)
+    assert abs(m["restitution_relative_error"]) < 3e-3
+    assert abs(m["contact_time_relative_error"]) < 1e-3
+
+
+def test_stiffer_contacts_with_the_derived_time_step_stay_accurate(tmp_path):
+    """k_n × 100 (t_c / 10, dt = t_c/100 derived from it): the same relative accuracy."""
+    m = execute(scene("collision_native", "material.contact_time=1e-6"), tmp_path).metrics
+    assert m["time_step"] == pytest.approx(1e-8)
+    assert abs(m["restitution_relative_error"]) < 3e-3 and abs(m["contact_time_relative_error"]) < 1e-3
+
+
+@requires_liggghts
+@pytest.mark.parametrize("target", ["grain", "wall"])
+def test_binary_collision_matches_liggghts(tmp_path, target):
+    """The same scene on both engines: the same post-collision velocities to 1e-3 relative (both
+    integrate the same law with the same steps; measured agreement 3e-11)."""
+    tables = {}
+    for engine in ("liggghts", "native"):
+        result = execute(scene("collision_native", f'geometry.target="{target}"', f'engine="{engine}"'),
+                         tmp_path / engine)
+        tables[engine] = pd.read_csv(result.run_dir / "tables" / "collision_trajectory.csv")
+    columns = ["vz1"] if target == "wall" else ["vz1", "vz2"]
+    liggghts, native = (tables[e][columns].iloc[-1].to_numpy() for e in ("liggghts", "native"))
+    assert len(tables["liggghts"]) == len(tables["native"])
+    assert native == pytest.approx(liggghts, rel=1e-3)

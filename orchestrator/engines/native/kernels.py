@@ -507,3 +507,67 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
             status = OVERLAP
             break
     return status, done, builds, worst, start, nbr, shear, written, count, counted_mass
+
+
+# --------------------------------------------------------------------------- filling
+@njit(cache=True)
+def random_sequential_insertion(n, lo, hi, diameter, periodic, box, seed, max_attempts):
+    """Up to n centres drawn uniformly in the box lo..hi [m], each kept only if no earlier one is
+    closer than ``diameter`` (periodic x/y with lengths ``box``), on a hash grid of cell d.
+    Deterministic for ``seed``; returns the centres placed (fewer than n if the box jams)."""
+    np.random.seed(seed)
+    cap = 16  # a cell (side < 2d) holds at most ~11 centres d apart; a full cell refuses more
+    dims = np.empty(3, dtype=np.int64)
+    for a in range(3):
+        dims[a] = max(1, int((hi[a] - lo[a]) / diameter))
+    size = (hi - lo) / dims
+    grid = -np.ones((dims[0], dims[1], dims[2], cap), dtype=np.int64)
+    out = np.empty((n, 3))
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        p = np.empty(3)
+        for a in range(3):
+            p[a] = lo[a] + np.random.random() * (hi[a] - lo[a])
+        c = np.empty(3, dtype=np.int64)
+        for a in range(3):
+            c[a] = min(int((p[a] - lo[a]) / size[a]), dims[a] - 1)
+        free = True
+        for ox in range(-1, 2):
+            for oy in range(-1, 2):
+                for oz in range(-1, 2):
+                    q = (c[0] + ox, c[1] + oy, c[2] + oz)
+                    qx, qy, qz = q[0], q[1], q[2]
+                    if periodic[0]:
+                        qx %= dims[0]
+                    if periodic[1]:
+                        qy %= dims[1]
+                    if not (0 <= qx < dims[0] and 0 <= qy < dims[1] and 0 <= qz < dims[2]):
+                        continue
+                    for s in range(cap):
+                        j = grid[qx, qy, qz, s]
+                        if j < 0:
+                            break
+                        dx = p[0] - out[j, 0]
+                        dy = p[1] - out[j, 1]
+                        dz = p[2] - out[j, 2]
+                        if periodic[0]:
+                            dx -= box[0] * math.floor(dx / box[0] + 0.5)
+                        if periodic[1]:
+                            dy -= box[1] * math.floor(dy / box[1] + 0.5)
+                        if dx * dx + dy * dy + dz * dz < diameter * diameter:
+                            free = False
+            if not free:
+                break
+        slot = -1
+        for s in range(cap):
+            if grid[c[0], c[1], c[2], s] < 0:
+                slot = s
+                break
+        if not free or slot < 0:
+            continue
+        grid[c[0], c[1], c[2], slot] = placed
+        out[placed] = p
+        placed += 1
+    return out[:placed]

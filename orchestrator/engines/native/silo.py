@@ -4,9 +4,10 @@ The case is the LIGGGHTS engine's (levels and sampling rules from
 :mod:`orchestrator.analysis.silo_levels`): side walls as planes (or periodic x/y), the floor
 z = 0 with its orifice as exact geometry (plane outside the hole, the hole's four edges as
 segments), a lid closing the orifice while the grains settle, a catch plane below the deletion
-level, a counting plane COUNT_DEPTH d below the floor. Only the filling differs: N grains start on
-a jittered lattice (deterministic for the scene's seed) and fall, instead of LIGGGHTS's random
-``insert/pack`` waves. During the discharge, grains below the deletion level are removed after
+level, a counting plane COUNT_DEPTH d below the floor. Only the filling differs: the N grains are poured at once from random
+non-overlapping places of the whole box (random sequential insertion, deterministic for the
+scene's seed; a jittered lattice when the box is too full for that) and fall, instead of
+LIGGGHTS's ``insert/pack`` waves. During the discharge, grains below the deletion level are removed after
 each recycling chunk and, with ``recycling``, re-inserted at rest at random free places of the
 recycling layer, as the deck does.
 """
@@ -36,13 +37,19 @@ from orchestrator.scene.derived import dem_contact
 
 #: Neighbour skin [grain diameters] (the deck's).
 SKIN = 0.25
+#: The grains are poured from random places of the whole box (random sequential insertion, as
+#: dilute as LIGGGHTS's insert/pack waves) if that takes at most this packing fraction; otherwise
+#: they start on a lattice.
+POUR_MAX_PACKING = 0.3
+#: Random places tried per grain before the pour gives up for the lattice.
+POUR_ATTEMPTS = 200
 #: Initial lattice spacing [grain diameters]: the widest in this range that fits the box.
 LATTICE_SPACING = (1.02, 1.2)
 #: Lattice points are jittered by up to this fraction of the gap (s - d) in each direction.
 LATTICE_JITTER = 0.45
 #: Initial random speeds [units of sqrt(g d)] so the lattice collapses into a random packing.
 INITIAL_SPEED = 0.1
-#: Before settle_time, the grains fall for this many free-fall times of the lattice's height.
+#: Before settle_time, the grains fall for this many free-fall times of the highest start.
 FALL_TIMES = 2.0
 #: Random places tried per re-inserted grain before it is left for the next chunk.
 INSERT_ATTEMPTS = 200
@@ -83,6 +90,29 @@ def lattice_positions(geo: SiloGeometry, d: float, n: int) -> Optional[Lattice]:
             order = np.lexsort((grid[:, 1], grid[:, 0], grid[:, 2]))  # fill layer by layer
             return Lattice(grid[order][:n], s)
     return None
+
+
+def initial_positions(geo: SiloGeometry, d: float, n: int, seed: int) -> tuple[np.ndarray, str]:
+    """N non-overlapping centres in the box (whole grains inside the walls, below height - d) and
+    how they were placed: a random pour if dilute enough, else the jittered lattice."""
+    r = d / 2
+    lo = np.array([0.0 if geo.periodic_x else r, 0.0 if geo.periodic_y else r, r])
+    hi = np.array([geo.width_x - (0.0 if geo.periodic_x else r), geo.width_y - (0.0 if geo.periodic_y else r),
+                   geo.height - d])
+    packing = n * math.pi * d**3 / 6 / np.prod(hi - lo + np.array([0.0, 0.0, d]))
+    if packing <= POUR_MAX_PACKING:
+        poured = kernels.random_sequential_insertion(
+            n, lo, hi, d, np.array([geo.periodic_x, geo.periodic_y]), np.array([geo.width_x, geo.width_y]), seed,
+            POUR_ATTEMPTS * n)
+        if poured.shape[0] == n:
+            return poured, f"random pour (packing {packing:.3f})"
+    lattice = lattice_positions(geo, d, n)
+    assert lattice is not None, "check_silo refuses this scene"
+    rng = np.random.default_rng(seed)
+    jitter = LATTICE_JITTER * (lattice.spacing - d)
+    x = lattice.positions + rng.uniform(-jitter, jitter, lattice.positions.shape)
+    x[:, 2] = np.maximum(x[:, 2], r)
+    return x, f"lattice of spacing {lattice.spacing / d:.3g} d"
 
 
 def check_silo(scene: Scene) -> None:
@@ -126,8 +156,9 @@ def silo_walls(geo: SiloGeometry, levels: SiloLevels) -> list[Wall]:
     return walls
 
 
-def silo_system(scene: Scene) -> tuple[DemSystem, SiloLevels]:
-    """The scene's grains on their lattice (lid closed), walls, laws and levels."""
+def silo_system(scene: Scene) -> tuple[DemSystem, SiloLevels, str]:
+    """The scene's grains at their initial places (lid closed), walls, laws, levels and how the
+    grains were placed."""
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
     mat = scene.material
@@ -135,12 +166,8 @@ def silo_system(scene: Scene) -> tuple[DemSystem, SiloLevels]:
     contact = dem_contact(scene)
     n = expected_grain_count(geo, d, FILL_PACKING)
     levels = silo_levels(geo, d, n, FILL_PACKING, 1.0)
-    lattice = lattice_positions(geo, d, n)
-    assert lattice is not None, "check_silo refuses this scene"
+    x, placement = initial_positions(geo, d, n, scene.seed)
     rng = np.random.default_rng(scene.seed)
-    jitter = LATTICE_JITTER * (lattice.spacing - d)
-    x = lattice.positions + rng.uniform(-jitter, jitter, lattice.positions.shape)
-    x[:, 2] = np.maximum(x[:, 2], r)
     g = scene.gravity if scene.has(Effect.GRAVITY) else 0.0
     v = rng.uniform(-1.0, 1.0, x.shape) * INITIAL_SPEED * math.sqrt(max(g, 1.0) * d)
     gg, gw = pair_laws(contact, (mat.friction, scene.has(Effect.FRICTION)),
@@ -158,7 +185,7 @@ def silo_system(scene: Scene) -> tuple[DemSystem, SiloLevels]:
         counting=(levels.count, max(x0 - d, 0.0), min(x1 + d, geo.width_x), max(y0 - d, 0.0),
                   min(y1 + d, geo.width_y)),
     )
-    return system, levels
+    return system, levels, placement
 
 
 def recycle(system: DemSystem, scene: Scene, levels: SiloLevels, rng: np.random.Generator, owed: int) -> int:
@@ -257,11 +284,11 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
     """Fill, settle, open and discharge; the shared silo analysis of the records."""
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
-    system, levels = silo_system(scene)
+    system, levels, placement = silo_system(scene)
     n = system.x.shape[0]
     dt = system.dt
-    lattice_top = float(system.x[:, 2].max())
-    fall = FALL_TIMES * math.sqrt(2.0 * lattice_top / scene.gravity) if scene.has(Effect.GRAVITY) else 0.0
+    start_top = float(system.x[:, 2].max())
+    fall = FALL_TIMES * math.sqrt(2.0 * start_top / scene.gravity) if scene.has(Effect.GRAVITY) else 0.0
     settle_steps = max(1, round((fall + scene.numerics.settle_time) / dt))
     chunk_steps = recycle_chunk_steps(scene, n, dt)
     n_chunks = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
@@ -272,22 +299,23 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
     particles = scene.wants(Output.ORIFICE_PACKING) or scene.wants(Output.VELOCITY_PROFILES)
     limit = options.wall_time_limit or scene.numerics.wall_time_limit
     clock = _Clock(options.progress, (settle_steps + discharge_steps) * dt, limit)
-    log = [f"native silo: {n} grains on a lattice, dt = {dt:.6g} s, settle {settle_steps} steps, "
+    log = [f"native silo: {n} grains placed by {placement}, dt = {dt:.6g} s, settle {settle_steps} steps, "
            f"discharge {n_chunks} chunks of {chunk_steps} steps"]
 
-    for _ in range(0, settle_steps, chunk_steps):  # in chunks, for progress and the time limit
-        _advance(system, min(chunk_steps, settle_steps - clock.steps), clock)
-    system.lid_closed = False
-    system.rebuild()  # forces without the lid, as LIGGGHTS's setup of the next run
-    t_open = system.time
-    opened_step = system.steps
-    log.append(f"opened at t = {t_open:.6g} s")
     series = SiloSnapshotSeries(silo_probe(scene, levels.expected_fill, discharge_steps / dump_every, True)) \
         if particles else None
     rng = np.random.default_rng(scene.seed + 1)
     rows: list[np.ndarray] = []
     owed = 0
+    t_open = math.nan
     try:
+        for _ in range(0, settle_steps, chunk_steps):  # in chunks, for progress and the time limit
+            _advance(system, min(chunk_steps, settle_steps - clock.steps), clock)
+        system.lid_closed = False
+        system.rebuild()  # forces without the lid, as LIGGGHTS's setup of the next run
+        t_open = system.time
+        opened_step = system.steps
+        log.append(f"opened at t = {t_open:.6g} s")
         for _ in range(n_chunks):
             owed = recycle(system, scene, levels, rng, owed)
             done = 0
@@ -295,13 +323,15 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
                 into = system.steps - opened_step
                 to_dump = dump_every - into % dump_every if series is not None else chunk_steps
                 steps = min(chunk_steps - done, to_dump)
-                samples = _advance(system, steps, clock, flow_every)
-                rows.append(samples)
+                rows.append(_advance(system, steps, clock, flow_every))
                 done += steps
                 if series is not None and (system.steps - opened_step) % dump_every == 0:
                     keep = _dump_selection(scene, system)
                     x = system.x[keep]
                     series.add(system.time, x[:, 0], x[:, 1], x[:, 2], system.v[keep, 2], system.radius[keep])
+    except SolverError as exc:
+        log.append(str(exc))
+        raise
     finally:  # a failed run keeps the complete part of its record
         flow = _flow_table(rows, t_open)
         atomic_write_text(run.work / "flow.txt", flow.to_csv(sep=" ", index=False, float_format="%.12g"))
@@ -315,6 +345,7 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
         "native_wall_seconds": wall,
         "particle_steps_per_second": n * clock.steps / wall,
         "grains_owed_at_end": owed,
+        "initial_placement": placement,
     }
     metrics.update(discharge_metrics(scene, run, flow if scene.wants(Output.FLOW_RATE) else None, series,
                                      t_open, FILL_PACKING))

@@ -123,8 +123,8 @@ def _rim_vector(x, y, z, par, hole, periodic, box):
 
 
 @njit(cache=True)
-def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_kind, wall_par, hole,
-                   wall_shear, pp, friction_gg, friction_gw, rotation, gravity, periodic, box, dt,
+def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_start, wall_list, wall_kind,
+                   wall_par, hole, wall_shear, pp, friction_gg, friction_gw, rotation, gravity, periodic, box, dt,
                    lid_closed, update):
     """Forces and torques of every contact plus gravity into ``f``, ``tq``; returns the largest
     overlap over diameter (grain–grain and grain–wall)."""
@@ -201,12 +201,12 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_kin
             f[j, 1] -= f2
             f[j, 2] -= f3
     kn, kt, gn, gt, mu = pp[1, KN], pp[1, KT], pp[1, GAMMA_N], pp[1, GAMMA_T], pp[1, MU]
-    n_walls = wall_kind.shape[0]
     for i in range(n):
         if not alive[i]:
             continue
         ri, mi = rad[i], mass[i]
-        for e in range(n_walls):
+        for q in range(wall_start[i], wall_start[i + 1]):
+            e = wall_list[q]
             kind = wall_kind[e]
             if kind == RIM:
                 if lid_closed:
@@ -403,9 +403,45 @@ def build_neighbours(x, rad, alive, skin, periodic, box, old_start, old_nbr, old
     return start, nbr, shear
 
 
+@njit(cache=True)
+def _wall_gap(x, kind, par):
+    """Distance [m] from the plane of a wall element (z = 0 for the floor and its edges)."""
+    if kind == PLANE:
+        return abs(x[int(par[0])] - par[1])
+    return abs(x[2])
+
+
+@njit(cache=True)
+def build_wall_list(x, rad, alive, wall_kind, wall_par, skin, wall_shear):
+    """Per grain, the wall elements whose plane is closer than R + skin (CSR: start, list); the
+    shear history of every other element is zeroed (it cannot be touched before the next build,
+    since no grain moves more than skin/2 in between)."""
+    n = x.shape[0]
+    n_walls = wall_kind.shape[0]
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        count = 0
+        if alive[i]:
+            for e in range(n_walls):
+                if _wall_gap(x[i], wall_kind[e], wall_par[e]) < rad[i] + skin:
+                    count += 1
+        start[i + 1] = start[i] + count
+    listed = np.empty(start[n], dtype=np.int64)
+    for i in range(n):
+        q = start[i]
+        for e in range(n_walls):
+            if alive[i] and _wall_gap(x[i], wall_kind[e], wall_par[e]) < rad[i] + skin:
+                listed[q] = e
+                q += 1
+            else:
+                wall_shear[i, e, 0] = wall_shear[i, e, 1] = wall_shear[i, e, 2] = 0.0
+    return start, listed
+
+
 # --------------------------------------------------------------------------- time loop
 @njit(cache=True)
-def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shear, wall_kind, wall_par, hole,
+def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shear, wall_start, wall_list,
+            wall_kind, wall_par, hole,
             wall_shear, pp, flags, gravity, periodic, box, bounds, dt, skin, n_steps, max_overlap,
             counting, count, counted_mass, samples, sample_every, step0, trace, time0):
     """Run up to ``n_steps`` velocity-Verlet steps (``flags`` = friction_gg, friction_gw, rotation,
@@ -418,8 +454,8 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
     ``trace`` rows of (x, v, ω) of its first grains every step (shape (n_steps, k, 9), k = 0 for
     none). ``bounds`` (xlo, xhi, ylo, yhi, zlo, zhi) outside which a grain is lost.
 
-    Returns (status, steps done, neighbour builds, largest overlap/d, start, nbr, shear, samples
-    written, count, counted mass).
+    Returns (status, steps done, neighbour builds, largest overlap/d, start, nbr, shear, wall_start,
+    wall_list, samples written, count, counted mass).
     """
     n = x.shape[0]
     friction_gg, friction_gw, rotation, lid_closed = flags[0], flags[1], flags[2], flags[3]
@@ -454,6 +490,7 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
             break
         if moved > trigger:
             start, nbr, shear = build_neighbours(x, rad, alive, skin, periodic, box, start, nbr, shear)
+            wall_start, wall_list = build_wall_list(x, rad, alive, wall_kind, wall_par, skin, wall_shear)
             x_built[:, :] = x
             builds += 1
             for i in range(n):
@@ -462,8 +499,8 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
                     status = LOST
             if status != OK:
                 break
-        step_worst = compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_kind, wall_par,
-                                    hole, wall_shear, pp, friction_gg, friction_gw, rotation, gravity, periodic,
+        step_worst = compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_start, wall_list,
+                                    wall_kind, wall_par, hole, wall_shear, pp, friction_gg, friction_gw, rotation, gravity, periodic,
                                     box, dt, lid_closed, True)
         worst = max(worst, step_worst)
         for i in range(n):
@@ -506,7 +543,7 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
         if step_worst > max_overlap:
             status = OVERLAP
             break
-    return status, done, builds, worst, start, nbr, shear, written, count, counted_mass
+    return status, done, builds, worst, start, nbr, shear, wall_start, wall_list, written, count, counted_mass
 
 
 # --------------------------------------------------------------------------- filling

@@ -113,6 +113,8 @@ class DemSystem:
         self._nbr = np.zeros(0, dtype=np.int64)
         self._shear = np.zeros((0, 3))
         self._x_built = np.zeros((n, 3))
+        self._wall_start = np.zeros(n + 1, dtype=np.int64)
+        self._wall_list = np.zeros(0, dtype=np.int64)
         self._ready = False
 
     # ------------------------------------------------------------------ kernel arguments
@@ -156,8 +158,11 @@ class DemSystem:
             self.x, self.radius, self.alive, self.skin, periodic, box, self._start, self._nbr, self._shear)
         self._x_built[:] = self.x
         kinds, params, hole, wall_shear, laws = self._common()
+        self._wall_start, self._wall_list = kernels.build_wall_list(self.x, self.radius, self.alive, kinds, params,
+                                                                    self.skin, wall_shear)
         kernels.compute_forces(self.x, self.v, self.w, self.radius, self.mass, self.alive, self.f, self.tq,
-                               self._start, self._nbr, self._shear, kinds, params, hole, wall_shear, laws,
+                               self._start, self._nbr, self._shear, self._wall_start, self._wall_list, kinds,
+                               params, hole, wall_shear, laws,
                                self.grain_grain.friction, self.grain_wall.friction, self.rotation,
                                np.asarray(self.gravity, dtype=float), periodic, box, self.dt, self.lid_closed,
                                False)
@@ -174,10 +179,10 @@ class DemSystem:
         kinds, params, hole, wall_shear, laws = self._common()
         flags = np.array([self.grain_grain.friction, self.grain_wall.friction, self.rotation, self.lid_closed],
                          dtype=np.bool_)
-        (status, done, builds, worst, self._start, self._nbr, self._shear, written, self.count,
-         self.counted_mass) = kernels.advance(
+        (status, done, builds, worst, self._start, self._nbr, self._shear, self._wall_start, self._wall_list,
+         written, self.count, self.counted_mass) = kernels.advance(
             self.x, self.v, self.w, self.f, self.tq, self.radius, self.mass, self.alive, self.counted,
-            self._x_built, self._start, self._nbr, self._shear, kinds, params, hole, wall_shear, laws, flags,
+            self._x_built, self._start, self._nbr, self._shear, self._wall_start, self._wall_list, kinds, params, hole, wall_shear, laws, flags,
             np.asarray(self.gravity, dtype=float), np.asarray(self.periodic, dtype=np.bool_),
             np.asarray(self.box, dtype=float), np.asarray(self.bounds, dtype=float), self.dt, self.skin, n_steps,
             max_overlap_over_d, np.asarray(self.counting, dtype=float), self.count, self.counted_mass, samples,

@@ -148,8 +148,8 @@ def test_sphere_sliding_on_a_plane_starts_rolling_at_two_sevenths():
 
 def test_dilute_elastic_gas_in_a_periodic_box_keeps_its_energy():
     """64 elastic frictionless grains in a periodic box (walls only at z), no gravity, 1e5 steps at
-    t_c/50: the kinetic energy drifts by < 1e-4 (each of the ~hundreds of collisions errs by
-    ~1e-5 at this dt, with random signs) and nothing is lost."""
+    t_c/50: the kinetic energy drifts by < 1e-5 (measured 5.4e-7: each collision errs by ~1e-5
+    at this dt, with random signs, and most steps are free flight) and nothing is lost."""
     rng = np.random.default_rng(3)
     side = 8 * D
     grid = (np.arange(4) + 0.5) * side / 4
@@ -163,6 +163,6 @@ def test_dilute_elastic_gas_in_a_periodic_box_keeps_its_energy():
     before = system.kinetic_energy()
     report = system.run(100_000)
     assert report.status == 0 and report.builds > 10
-    assert abs(system.kinetic_energy() / before - 1) < 1e-4
+    assert abs(system.kinetic_energy() / before - 1) < 1e-5
     assert np.all(np.isfinite(system.x)) and np.all((system.x[:, 2] > 0) & (system.x[:, 2] < side))
 

@@ -84,6 +84,18 @@ def _tangential(shear, k, nx, ny, nz, vt1, vt2, vt3, fn, kt, gamma_t_abs, mu, dt
 
 
 @njit(cache=True)
+def _wrap(value, length, periodic):
+    """``value`` brought into [0, length) along a periodic axis (unchanged otherwise)."""
+    return value - length * math.floor(value / length) if periodic else value
+
+
+@njit(cache=True)
+def _minimum_image(delta, length, periodic):
+    """The periodic image of a separation ``delta`` closest to zero (unchanged if not periodic)."""
+    return delta - length * math.floor(delta / length + 0.5) if periodic else delta
+
+
+@njit(cache=True)
 def _wall_vector(x, y, z, kind, par, periodic, box, lid_closed):
     """(d_x, d_y, d_z) from the nearest point of a PLANE or FLOOR element to (x, y, z), and
     whether the element applies (the floor does not above the open orifice)."""
@@ -96,8 +108,8 @@ def _wall_vector(x, y, z, kind, par, periodic, box, lid_closed):
         return 0.0, 0.0, z - par[1], True
     if lid_closed:
         return 0.0, 0.0, z, True
-    xw = x - box[0] * math.floor(x / box[0]) if periodic[0] else x
-    yw = y - box[1] * math.floor(y / box[1]) if periodic[1] else y
+    xw = _wrap(x, box[0], periodic[0])
+    yw = _wrap(y, box[1], periodic[1])
     return 0.0, 0.0, z, not par_hole_contains(par, xw, yw)
 
 
@@ -111,8 +123,8 @@ def par_hole_contains(par, x, y):
 def _rim_vector(x, y, z, par, hole, periodic, box):
     """(d, applies) from the nearest point of the rim segment par = (ax, ay, bx, by) at z = 0,
     for a centre whose (x, y) is inside the orifice ``hole``."""
-    xw = x - box[0] * math.floor(x / box[0]) if periodic[0] else x
-    yw = y - box[1] * math.floor(y / box[1]) if periodic[1] else y
+    xw = _wrap(x, box[0], periodic[0])
+    yw = _wrap(y, box[1], periodic[1])
     if not par_hole_contains(hole, xw, yw):
         return 0.0, 0.0, 0.0, False
     ax, ay, bx, by = par[0], par[1], par[2], par[3]
@@ -147,10 +159,8 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
             dx = xi - x[j, 0]
             dy = yi - x[j, 1]
             dz = zi - x[j, 2]
-            if periodic[0]:
-                dx -= box[0] * math.floor(dx / box[0] + 0.5)
-            if periodic[1]:
-                dy -= box[1] * math.floor(dy / box[1] + 0.5)
+            dx = _minimum_image(dx, box[0], periodic[0])
+            dy = _minimum_image(dy, box[1], periodic[1])
             rsq = dx * dx + dy * dy + dz * dz
             radsum = ri + rad[j]
             if not alive[j] or rsq >= radsum * radsum:
@@ -307,10 +317,8 @@ def _scan_pairs(x, rad, cell, order, counts, ncell, periodic, box, skin, cursor,
                         dx = x[i, 0] - x[j, 0]
                         dy = x[i, 1] - x[j, 1]
                         dz = x[i, 2] - x[j, 2]
-                        if periodic[0]:
-                            dx -= box[0] * math.floor(dx / box[0] + 0.5)
-                        if periodic[1]:
-                            dy -= box[1] * math.floor(dy / box[1] + 0.5)
+                        dx = _minimum_image(dx, box[0], periodic[0])
+                        dy = _minimum_image(dy, box[1], periodic[1])
                         reach = rad[i] + rad[j] + skin
                         if dx * dx + dy * dy + dz * dz < reach * reach:
                             if write:
@@ -330,8 +338,7 @@ def build_neighbours(x, rad, alive, skin, periodic, box, old_start, old_nbr, old
     n = x.shape[0]
     for i in range(n):
         for a in range(2):
-            if periodic[a]:
-                x[i, a] -= box[a] * math.floor(x[i, a] / box[a])
+            x[i, a] = _wrap(x[i, a], box[a], periodic[a])
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
     rmax = 0.0
@@ -440,6 +447,19 @@ def build_wall_list(x, rad, alive, wall_kind, wall_par, skin, wall_shear):
 
 # --------------------------------------------------------------------------- time loop
 @njit(cache=True)
+def _half_kick(i, v, w, f, tq, mass, rad, half_dt, rotation):
+    """v += (dt/2) F/m and, with rotation, ω += (dt/2) τ/I for grain i (nve/sphere's half step)."""
+    inv_m = half_dt / mass[i]
+    for a in range(3):
+        v[i, a] += inv_m * f[i, a]
+    if rotation:
+        inv_i = half_dt / (INERTIA * mass[i] * rad[i] * rad[i])
+        for a in range(3):
+            w[i, a] += inv_i * tq[i, a]
+
+
+
+@njit(cache=True)
 def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shear, wall_start, wall_list,
             wall_kind, wall_par, hole,
             wall_shear, pp, flags, gravity, periodic, box, bounds, dt, skin, n_steps, max_overlap,
@@ -471,14 +491,9 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
         for i in range(n):
             if not alive[i]:
                 continue
-            inv_m = half / mass[i]
+            _half_kick(i, v, w, f, tq, mass, rad, half, rotation)
             for a in range(3):
-                v[i, a] += inv_m * f[i, a]
                 x[i, a] += dt * v[i, a]
-            if rotation:
-                inv_i = half / (INERTIA * mass[i] * rad[i] * rad[i])
-                for a in range(3):
-                    w[i, a] += inv_i * tq[i, a]
             d0 = x[i, 0] - x_built[i, 0]
             d1 = x[i, 1] - x_built[i, 1]
             d2 = x[i, 2] - x_built[i, 2]
@@ -500,22 +515,16 @@ def advance(x, v, w, f, tq, rad, mass, alive, counted, x_built, start, nbr, shea
             if status != OK:
                 break
         step_worst = compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_start, wall_list,
-                                    wall_kind, wall_par, hole, wall_shear, pp, friction_gg, friction_gw, rotation, gravity, periodic,
-                                    box, dt, lid_closed, True)
+                                    wall_kind, wall_par, hole, wall_shear, pp, friction_gg, friction_gw, rotation,
+                                    gravity, periodic, box, dt, lid_closed, True)
         worst = max(worst, step_worst)
         for i in range(n):
             if not alive[i]:
                 continue
-            inv_m = half / mass[i]
-            for a in range(3):
-                v[i, a] += inv_m * f[i, a]
-            if rotation:
-                inv_i = half / (INERTIA * mass[i] * rad[i] * rad[i])
-                for a in range(3):
-                    w[i, a] += inv_i * tq[i, a]
+            _half_kick(i, v, w, f, tq, mass, rad, half, rotation)
             if counting[0] > -np.inf and not counted[i] and x[i, 2] < counting[0]:
-                xw = x[i, 0] - box[0] * math.floor(x[i, 0] / box[0]) if periodic[0] else x[i, 0]
-                yw = x[i, 1] - box[1] * math.floor(x[i, 1] / box[1]) if periodic[1] else x[i, 1]
+                xw = _wrap(x[i, 0], box[0], periodic[0])
+                yw = _wrap(x[i, 1], box[1], periodic[1])
                 if counting[1] <= xw <= counting[2] and counting[3] <= yw <= counting[4]:
                     counted[i] = True
                     count += 1.0
@@ -589,10 +598,8 @@ def random_sequential_insertion(n, lo, hi, diameter, periodic, box, seed, max_at
                         dx = p[0] - out[j, 0]
                         dy = p[1] - out[j, 1]
                         dz = p[2] - out[j, 2]
-                        if periodic[0]:
-                            dx -= box[0] * math.floor(dx / box[0] + 0.5)
-                        if periodic[1]:
-                            dy -= box[1] * math.floor(dy / box[1] + 0.5)
+                        dx = _minimum_image(dx, box[0], periodic[0])
+                        dy = _minimum_image(dy, box[1], periodic[1])
                         if dx * dx + dy * dy + dz * dz < diameter * diameter:
                             free = False
             if not free:

@@ -3,15 +3,19 @@ cross-check of the binary collision against a real LIGGGHTS run."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import pandas as pd
 import pytest
 
 from orchestrator.engines import get_engine
 from orchestrator.errors import InputError
 from orchestrator.execute import execute
+from orchestrator.paths import PROJECT_ROOT, SCENES
 from orchestrator.scene import scene_from_dict
 from orchestrator.scene.loading import read_toml
-from orchestrator.paths import SCENES
 
 from .conftest import requires_liggghts, scene
 
@@ -86,3 +90,21 @@ def test_binary_collision_matches_liggghts(tmp_path, target):
     liggghts, native = (tables[e][columns].iloc[-1].to_numpy() for e in ("liggghts", "native"))
     assert len(tables["liggghts"]) == len(tables["native"])
     assert native == pytest.approx(liggghts, rel=1e-3)
+
+
+def test_a_second_process_loads_the_compiled_kernels_from_the_cache():
+    """@njit(cache=True): after one process has compiled (and written the cache), another one
+    finds every kernel it calls in the cache and compiles none."""
+    program = ("from orchestrator.engines.native.collision import collision_system\n"
+               "from orchestrator.engines.native import kernels\n"
+               "from orchestrator.scene import load_scene\n"
+               "from orchestrator.paths import SCENES\n"
+               "system, steps = collision_system(load_scene(SCENES / 'collision_native.toml'))\n"
+               "system.run(steps, trace_grains=2)\n"
+               "print(sum(len(k.stats.cache_misses) for k in (kernels.advance, kernels.compute_forces)),"
+               " sum(len(k.stats.cache_hits) for k in (kernels.advance, kernels.compute_forces)))\n")
+    outputs = [subprocess.run([sys.executable, "-c", program], cwd=PROJECT_ROOT, capture_output=True, text=True,
+                              check=True, env={**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}).stdout
+               for _ in range(2)]
+    misses, hits = (int(v) for v in outputs[1].split())
+    assert misses == 0 and hits >= 2

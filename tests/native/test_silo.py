@@ -107,3 +107,13 @@ def test_without_recycling_the_grains_leave(tmp_path):
     result = execute(silo, tmp_path)
     flow = pd.read_csv(result.run_dir / "tables" / "flow.csv")
     assert flow["atoms"].iloc[-1] < 300 and flow["atoms"].is_monotonic_decreasing
+
+
+def test_particles_vtk_writes_every_grain_of_each_snapshot(tmp_path):
+    pyvista = pytest.importorskip("pyvista")
+    silo = scene("silo_small_native", *TINY, 'outputs=["flow_rate","particles_vtk"]', "numerics.duration=0.01")
+    result = execute(silo, tmp_path)
+    files = sorted((result.run_dir / "work" / "vtk").glob("grains_*.vtp"))
+    assert len(files) == result.metrics["snapshots"] == 5
+    cloud = pyvista.read(files[-1])
+    assert cloud.n_points == 300 and {"radius", "velocity", "omegay"} <= set(cloud.point_data.keys())

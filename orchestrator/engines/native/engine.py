@@ -20,7 +20,7 @@ from orchestrator.scene.model import VERLET_STABILITY_FRACTION
 
 #: Outputs the native engine writes; other outputs are refused before the run.
 SUPPORTED_OUTPUTS = frozenset({Output.COLLISION, Output.FLOW_RATE, Output.ORIFICE_PACKING,
-                               Output.VELOCITY_PROFILES})
+                               Output.VELOCITY_PROFILES, Output.PARTICLES_VTK})
 
 
 class NativeEngine:
@@ -54,10 +54,12 @@ class NativeEngine:
         if contact.time_step >= stable:
             raise InputError(f"numerics.time_step = {contact.time_step:g} s: velocity Verlet needs dt < "
                              f"(2/π) t_c = {stable:g} s (shorter contact time {contact.min_contact_time:g} s)")
-        unsupported = sorted(o.value for o in scene.outputs if o not in SUPPORTED_OUTPUTS)
+        unsupported = sorted(o.value for o in scene.outputs if o not in SUPPORTED_OUTPUTS
+                             or (o is Output.PARTICLES_VTK and isinstance(geo, CollisionGeometry)))
         if unsupported:
-            raise InputError(f"outputs: {', '.join(unsupported)} not written by the native engine (it writes "
-                             f"{', '.join(sorted(o.value for o in SUPPORTED_OUTPUTS))})")
+            raise InputError(f"outputs: {', '.join(unsupported)} not written by the native engine for a "
+                             f"{geo.kind} (it writes {', '.join(sorted(o.value for o in SUPPORTED_OUTPUTS))}; "
+                             "particles_vtk for silos only)")
         if isinstance(geo, SiloGeometry):
             from orchestrator.engines.native.silo import check_silo
 

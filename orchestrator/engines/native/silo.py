@@ -31,6 +31,7 @@ from orchestrator.engines.native import kernels
 from orchestrator.engines.native.system import STATUS_TEXT, DemSystem, Wall, pair_laws
 from orchestrator.errors import InputError, SolverError
 from orchestrator.io.atomic import atomic_write_text
+from orchestrator.io.dump import Snapshot, snapshot_to_vtk
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import Effect, Output, Scene, SiloGeometry
 from orchestrator.scene.derived import dem_contact
@@ -268,16 +269,33 @@ def _advance(system: DemSystem, steps: int, clock: _Clock, sample_every: int = 0
 
 
 def _dump_selection(scene: Scene, system: DemSystem) -> np.ndarray:
-    """Grains a snapshot holds: those the deck's dump region would (the slab over the orifice only
-    when packing is the one particle output)."""
+    """Grains a snapshot holds: those the deck's dump region would (every grain for VTK, the slab
+    over the orifice only when packing is the one particle output)."""
     r = scene.material.diameter / 2
     x, z = system.x, system.x[:, 2]
+    if scene.wants(Output.PARTICLES_VTK):
+        return system.alive.copy()
     keep = system.alive & (z > -r) & (z < scene.geometry.height)
     if not scene.wants(Output.VELOCITY_PROFILES):
         x0, x1, y0, y1 = orifice_bounds(scene.geometry)
         keep &= ((x[:, 0] > x0 - r) & (x[:, 0] < x1 + r) & (x[:, 1] > y0 - r) & (x[:, 1] < y1 + r)
                  & (z < PACKING_SLAB * scene.material.diameter + r))
     return keep
+
+
+def particle_snapshot(system: DemSystem, keep: np.ndarray, scene: Scene) -> Snapshot:
+    """The grains ``keep`` as a dump snapshot with the LIGGGHTS engine's VTK columns (id, type,
+    position, velocity, radius; ω with rotation)."""
+    columns = ["id", "type", "x", "y", "z", "vx", "vy", "vz"]
+    data = [np.flatnonzero(keep) + 1.0, np.ones(int(keep.sum())), *system.x[keep].T, *system.v[keep].T]
+    if scene.has(Effect.ROTATION):
+        columns += ["omegax", "omegay", "omegaz"]
+        data += list(system.w[keep].T)
+    columns.append("radius")
+    data.append(system.radius[keep])
+    geo = scene.geometry
+    box = np.array([[0.0, geo.width_x], [0.0, geo.width_y], [system.bounds[4], geo.height]])
+    return Snapshot(system.steps, box, tuple(columns), np.column_stack(data))
 
 
 def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
@@ -296,7 +314,10 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
     flow_every = max(1, discharge_steps // FLOW_SAMPLES)
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
     dump_every = max(1, round(interval / dt))
-    particles = scene.wants(Output.ORIFICE_PACKING) or scene.wants(Output.VELOCITY_PROFILES)
+    particles = any(scene.wants(o) for o in (Output.ORIFICE_PACKING, Output.VELOCITY_PROFILES, Output.PARTICLES_VTK))
+    vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
+    if vtk_dir:
+        vtk_dir.mkdir(exist_ok=True)
     limit = options.wall_time_limit or scene.numerics.wall_time_limit
     clock = _Clock(options.progress, (settle_steps + discharge_steps) * dt, limit)
     log = [f"native silo: {n} grains placed by {placement}, dt = {dt:.6g} s, settle {settle_steps} steps, "
@@ -329,6 +350,9 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
                     keep = _dump_selection(scene, system)
                     x = system.x[keep]
                     series.add(system.time, x[:, 0], x[:, 1], x[:, 2], system.v[keep, 2], system.radius[keep])
+                    if vtk_dir:
+                        snapshot_to_vtk(particle_snapshot(system, keep, scene),
+                                        vtk_dir / f"grains_{system.steps:010d}.vtp")
     except SolverError as exc:
         log.append(str(exc))
         raise

@@ -9,6 +9,9 @@ import shutil
 import numpy as np
 import pytest
 
+from orchestrator.analysis.silo import orifice_bounds
+from orchestrator.analysis.silo_levels import silo_levels
+from orchestrator.engines.native.silo import silo_walls
 from orchestrator.engines.native.system import DemSystem, PairLaw, Wall
 from orchestrator.paths import SCENES
 from orchestrator.scene import Scene, load_scene
@@ -56,3 +59,13 @@ def steps_through(system: DemSystem, speed: float) -> int:
     """Steps covering the approach gap and 1.5 t_c."""
     gap = float(np.max(system.x[:, 2]) - R) if system.x.shape[0] == 1 else float(np.ptp(system.x[:, 2]) - D)
     return math.ceil((gap / speed + 1.5 * T_C) / system.dt)
+
+
+def floor_grain(position, mu: float = 0.5) -> DemSystem:
+    """One grain at rest at ``position`` above the open floor of silo_small, gravity, friction, rotation."""
+    geo = scene("silo_small_native").geometry
+    levels = silo_levels(geo, D, 1500, 0.6, 1.0)
+    pair = law(0.885, MASS, mu, t_c=2e-4)
+    return DemSystem(x=np.array([position], dtype=float), v=np.zeros((1, 3)), radius=R, mass=MASS,
+                     grain_grain=pair, grain_wall=pair, dt=4e-6, skin=D / 4, walls=silo_walls(geo, levels),
+                     hole=orifice_bounds(geo), gravity=(0.0, 0.0, -9.81), rotation=True)

@@ -19,8 +19,7 @@ from orchestrator.engines.liggghts.geometry import write_silo_meshes
 from orchestrator.engines.native.system import DemSystem, Wall
 from orchestrator.scene.derived import dem_contact
 
-from .conftest import D, MASS, R, T_C, law, requires_liggghts, scene
-from .test_stability import _floor_system
+from .conftest import D, MASS, R, T_C, floor_grain, law, requires_liggghts, scene
 
 pytestmark = requires_liggghts
 
@@ -123,7 +122,7 @@ def test_grain_on_the_orifice_edge_and_corner_matches_the_liggghts_floor_mesh(tm
         atoms=f"create_atoms 1 single {start[0]!r} {start[1]!r} {start[2]!r} units box", d=D, velocities="",
         steps=steps)
     liggghts = _liggghts(tmp_path, deck)
-    native = _native(_floor_system(start), steps)
+    native = _native(floor_grain(start), steps)
     # the floor mesh's triangle geometry and the native edge segments differ by round-off only;
     # tolerances are 1e-7 of each quantity's scale (0.05 m/s, 200 rad/s, d)
     scale = np.array([0.05, 0.05, 200.0, D, D])

@@ -6,16 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestrator.engines.native import kernels
-from orchestrator.engines.native.silo import lattice_positions, silo_walls
-from orchestrator.engines.native.system import DemSystem, Wall
 from orchestrator.analysis.silo import orifice_bounds
-from orchestrator.analysis.silo_levels import silo_levels
-from orchestrator.engines.native import NativeEngine
+from orchestrator.engines.native import NativeEngine, kernels
+from orchestrator.engines.native.silo import lattice_positions
+from orchestrator.engines.native.system import DemSystem, Wall
 from orchestrator.errors import InputError
 from orchestrator.execute import execute
 
-from .conftest import D, MASS, R, T_C, law, pair_impact, scene, steps_through
+from .conftest import D, MASS, R, T_C, floor_grain, law, pair_impact, scene, steps_through
 
 
 def test_nearly_plastic_impact_is_finite_and_barely_rebounds(tmp_path):
@@ -61,16 +59,6 @@ def test_lattice_grains_never_overlap():
     assert gaps.min() >= D and x[:, 2].min() >= R
 
 
-def _floor_system(position, mu: float = 0.5) -> DemSystem:
-    """One grain at rest at ``position`` above the open floor of silo_small, gravity, friction, rotation."""
-    geo = scene("silo_small_native").geometry
-    levels = silo_levels(geo, D, 1500, 0.6, 1.0)
-    pair = law(0.885, MASS, mu, t_c=2e-4)
-    return DemSystem(x=np.array([position], dtype=float), v=np.zeros((1, 3)), radius=R, mass=MASS,
-                     grain_grain=pair, grain_wall=pair, dt=4e-6, skin=D / 4, walls=silo_walls(geo, levels),
-                     hole=orifice_bounds(geo), gravity=(0.0, 0.0, -9.81), rotation=True)
-
-
 @pytest.mark.parametrize("where", ["corner", "edge", "inside the corner"])
 def test_grain_on_the_orifice_corner_or_edge_stays_finite(where):
     """A grain exactly on the orifice's corner (x0, y0), on its edge x = x0, or just inside the
@@ -79,7 +67,7 @@ def test_grain_on_the_orifice_corner_or_edge_stays_finite(where):
     x0, _, y0, y1 = orifice_bounds(scene("silo_small_native").geometry)
     position = {"corner": (x0, y0, R * 0.999), "edge": (x0, 0.5 * (y0 + y1), R * 0.999),
                 "inside the corner": (x0 + 1e-7, y0 + 1e-7, R * 0.999)}[where]
-    system = _floor_system(position)
+    system = floor_grain(position)
     report = system.run(5000)
     assert report.status == kernels.OK
     assert np.all(np.isfinite(system.x)) and np.all(np.isfinite(system.w))
@@ -92,7 +80,7 @@ def test_grain_created_with_its_centre_on_the_rim_is_refused():
     """Centre a nanometre from the orifice's edge line at z = 0: an overlap of nearly R, which
     the overlap bound stops at the first step instead of launching the grain."""
     x0, _, y0, y1 = orifice_bounds(scene("silo_small_native").geometry)
-    system = _floor_system((x0 + 1e-9, 0.5 * (y0 + y1), 0.0))
+    system = floor_grain((x0 + 1e-9, 0.5 * (y0 + y1), 0.0))
     report = system.run(100)
     assert report.status == kernels.OVERLAP and report.steps == 1
     assert np.all(np.isfinite(system.x))

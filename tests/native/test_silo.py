@@ -111,7 +111,7 @@ def test_without_recycling_the_grains_leave(tmp_path):
 
 def test_particles_vtk_writes_every_grain_of_each_snapshot(tmp_path):
     pyvista = pytest.importorskip("pyvista")
-    silo = scene("silo_small_native", *TINY, 'outputs=["flow_rate","particles_vtk"]', "numerics.duration=0.01")
+    silo = scene("silo_small_native", *TINY, 'outputs=["particles_vtk"]', "numerics.duration=0.01")
     result = execute(silo, tmp_path)
     files = sorted((result.run_dir / "work" / "vtk").glob("grains_*.vtp"))
     assert len(files) == result.metrics["snapshots"] == 5

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
@@ -298,61 +299,81 @@ def particle_snapshot(system: DemSystem, keep: np.ndarray, scene: Scene) -> Snap
     return Snapshot(system.steps, box, tuple(columns), np.column_stack(data))
 
 
+@dataclass(frozen=True)
+class SiloSchedule:
+    """Step counts of a native silo run (the deck's rules for chunks, flow samples and snapshots)."""
+
+    settle_steps: int  # fall and settle, lid closed
+    chunk_steps: int  # between two recycling operations
+    n_chunks: int
+    flow_every: int  # steps between two flow samples
+    dump_every: int  # steps between two particle snapshots
+
+    @property
+    def discharge_steps(self) -> int:
+        return self.n_chunks * self.chunk_steps
+
+
+def silo_schedule(scene: Scene, system: DemSystem) -> SiloSchedule:
+    """The fall (FALL_TIMES free-fall times of the highest grain) plus settle_time, then the
+    discharge in recycling chunks covering ``numerics.duration``."""
+    dt = system.dt
+    fall = FALL_TIMES * math.sqrt(2.0 * float(system.x[:, 2].max()) / scene.gravity) \
+        if scene.has(Effect.GRAVITY) else 0.0
+    chunk_steps = recycle_chunk_steps(scene, system.x.shape[0], dt)
+    n_chunks = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
+    interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
+    return SiloSchedule(settle_steps=max(1, round((fall + scene.numerics.settle_time) / dt)),
+                        chunk_steps=chunk_steps, n_chunks=n_chunks,
+                        flow_every=max(1, n_chunks * chunk_steps // FLOW_SAMPLES),
+                        dump_every=max(1, round(interval / dt)))
+
+
+def _take_snapshot(scene: Scene, system: DemSystem, series: SiloSnapshotSeries, vtk_dir: Optional[Path]) -> None:
+    """Reduce the current grains into ``series`` (and write them as VTK if asked)."""
+    keep = _dump_selection(scene, system)
+    x = system.x[keep]
+    series.add(system.time, x[:, 0], x[:, 1], x[:, 2], system.v[keep, 2], system.radius[keep])
+    if vtk_dir is not None:
+        snapshot_to_vtk(particle_snapshot(system, keep, scene), vtk_dir / f"grains_{system.steps:010d}.vtp")
+
+
 def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
     """Fill, settle, open and discharge; the shared silo analysis of the records."""
-    geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
     system, levels, placement = silo_system(scene)
     n = system.x.shape[0]
-    dt = system.dt
-    start_top = float(system.x[:, 2].max())
-    fall = FALL_TIMES * math.sqrt(2.0 * start_top / scene.gravity) if scene.has(Effect.GRAVITY) else 0.0
-    settle_steps = max(1, round((fall + scene.numerics.settle_time) / dt))
-    chunk_steps = recycle_chunk_steps(scene, n, dt)
-    n_chunks = max(1, math.ceil(scene.numerics.duration / (chunk_steps * dt)))
-    discharge_steps = n_chunks * chunk_steps
-    flow_every = max(1, discharge_steps // FLOW_SAMPLES)
-    interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
-    dump_every = max(1, round(interval / dt))
+    plan = silo_schedule(scene, system)
     particles = any(scene.wants(o) for o in (Output.ORIFICE_PACKING, Output.VELOCITY_PROFILES, Output.PARTICLES_VTK))
+    series = SiloSnapshotSeries(silo_probe(scene, levels.expected_fill, plan.discharge_steps / plan.dump_every,
+                                           True)) if particles else None
     vtk_dir = run.work / "vtk" if scene.wants(Output.PARTICLES_VTK) else None
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
-    limit = options.wall_time_limit or scene.numerics.wall_time_limit
-    clock = _Clock(options.progress, (settle_steps + discharge_steps) * dt, limit)
-    log = [f"native silo: {n} grains placed by {placement}, dt = {dt:.6g} s, settle {settle_steps} steps, "
-           f"discharge {n_chunks} chunks of {chunk_steps} steps"]
-
-    series = SiloSnapshotSeries(silo_probe(scene, levels.expected_fill, discharge_steps / dump_every, True)) \
-        if particles else None
+    clock = _Clock(options.progress, (plan.settle_steps + plan.discharge_steps) * system.dt,
+                   options.wall_time_limit or scene.numerics.wall_time_limit)
+    log = [f"native silo: {n} grains placed by {placement}, dt = {system.dt:.6g} s, settle {plan.settle_steps} "
+           f"steps, discharge {plan.n_chunks} chunks of {plan.chunk_steps} steps"]
     rng = np.random.default_rng(scene.seed + 1)
     rows: list[np.ndarray] = []
     owed = 0
     t_open = math.nan
     try:
-        for _ in range(0, settle_steps, chunk_steps):  # in chunks, for progress and the time limit
-            _advance(system, min(chunk_steps, settle_steps - clock.steps), clock)
+        for _ in range(0, plan.settle_steps, plan.chunk_steps):  # in chunks: progress and the time limit
+            _advance(system, min(plan.chunk_steps, plan.settle_steps - clock.steps), clock)
         system.lid_closed = False
         system.rebuild()  # forces without the lid, as LIGGGHTS's setup of the next run
-        t_open = system.time
-        opened_step = system.steps
+        t_open, opened_step = system.time, system.steps
         log.append(f"opened at t = {t_open:.6g} s")
-        for _ in range(n_chunks):
+        for _ in range(plan.n_chunks):
             owed = recycle(system, scene, levels, rng, owed)
             done = 0
-            while done < chunk_steps:
-                into = system.steps - opened_step
-                to_dump = dump_every - into % dump_every if series is not None else chunk_steps
-                steps = min(chunk_steps - done, to_dump)
-                rows.append(_advance(system, steps, clock, flow_every))
+            while done < plan.chunk_steps:  # up to the chunk's end or the next snapshot
+                since_dump = (system.steps - opened_step) % plan.dump_every
+                steps = min(plan.chunk_steps - done, plan.dump_every - since_dump if series else plan.chunk_steps)
+                rows.append(_advance(system, steps, clock, plan.flow_every))
                 done += steps
-                if series is not None and (system.steps - opened_step) % dump_every == 0:
-                    keep = _dump_selection(scene, system)
-                    x = system.x[keep]
-                    series.add(system.time, x[:, 0], x[:, 1], x[:, 2], system.v[keep, 2], system.radius[keep])
-                    if vtk_dir:
-                        snapshot_to_vtk(particle_snapshot(system, keep, scene),
-                                        vtk_dir / f"grains_{system.steps:010d}.vtp")
+                if series is not None and (system.steps - opened_step) % plan.dump_every == 0:
+                    _take_snapshot(scene, system, series, vtk_dir)
     except SolverError as exc:
         log.append(str(exc))
         raise
@@ -360,14 +381,13 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
         flow = _flow_table(rows, t_open)
         atomic_write_text(run.work / "flow.txt", flow.to_csv(sep=" ", index=False, float_format="%.12g"))
         atomic_write_text(run.logs / "native.log", "\n".join(log) + "\n")
-    wall = clock.seconds
     metrics: dict[str, Any] = {
         "grains_poured": n,
         "open_time_s": t_open,
-        "time_step": dt,
-        "steps_planned": settle_steps + discharge_steps,
-        "native_wall_seconds": wall,
-        "particle_steps_per_second": n * clock.steps / wall,
+        "time_step": system.dt,
+        "steps_planned": plan.settle_steps + plan.discharge_steps,
+        "native_wall_seconds": clock.seconds,
+        "particle_steps_per_second": n * clock.steps / clock.seconds,
         "grains_owed_at_end": owed,
         "initial_placement": placement,
     }

@@ -1,10 +1,9 @@
 """silo_small on both engines: the same discharge rate and packing at the orifice (real LIGGGHTS).
 
-About 35 s of LIGGGHTS and 80 s of the native engine on one core, hence ``slow``. Measured
-(seeds 12345 and 777): Q = 2275 ± 225 and 2489 ± 168 grains/s on LIGGGHTS, 2487 ± 138 and
-2411 ± 167 on the native engine; φ above the orifice 0.328, 0.351 (LIGGGHTS) and 0.347, 0.348
-(native). φ varies by ~0.02 from seed to seed on either engine, more than its naive SEM (~0.004)
-says, because successive snapshots are correlated.
+About 20 s of each engine on one core, hence ``slow``. Measured (seed 12345): Q = 2280 ± 188
+grains/s on LIGGGHTS, 2487 ± 191 on the native engine; φ above the orifice 0.328 and 0.347 (seed
+777: 0.351 and 0.348). φ varies by ~0.02 from seed to seed on either engine, more than its naive
+SEM (~0.004) says, because successive snapshots are correlated: the 0.02 bound is tight.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from orchestrator.engines import get_engine
 from orchestrator.errors import InputError
 from orchestrator.execute import execute
 from orchestrator.paths import PROJECT_ROOT, SCENES
-from orchestrator.scene import scene_from_dict
+from orchestrator.scene import Scene, scene_from_dict
 from orchestrator.scene.loading import read_toml
 
 from .conftest import requires_liggghts, scene
@@ -34,12 +34,22 @@ def _raw(name: str) -> dict:
     return raw
 
 
-def test_hertz_is_refused_naming_the_field():
+def _hertz(target: str, youngs_modulus: float, engine: str = "native", **material) -> Scene:
     raw = _raw("collision_native")
     del raw["material"]["contact_time"]
-    raw["material"].update(contact_model="hertz", youngs_modulus=1e7)
-    with pytest.raises(InputError, match="material.contact_model = 'hertz'"):
-        get_engine("native").check(scene_from_dict(raw))
+    raw["material"].update(contact_model="hertz", youngs_modulus=youngs_modulus, **material)
+    raw["engine"] = engine
+    raw["geometry"]["target"] = target
+    return scene_from_dict(raw)
+
+
+@pytest.mark.parametrize("target", ["grain", "wall"])
+def test_elastic_hertz_impact_lasts_the_hertz_contact_time(tmp_path, target):
+    """e_n = 1 (β = 0): t_c = 2.868 (m_ij² / (R_ij E*² v))^(1/5) (Johnson 1985) within 2e-4 (measured
+    4e-5 and 5e-5 at t_c/100, mostly the constant's rounding) and the speed comes back to 1e-6."""
+    m = execute(_hertz(target, 1e7, restitution=1.0), tmp_path).metrics
+    assert abs(m["contact_time_relative_error"]) < 2e-4
+    assert abs(m["restitution_relative_error"]) < 1e-6
 
 
 def test_rolling_friction_is_refused_naming_the_effect():
@@ -77,14 +87,19 @@ def test_stiffer_contacts_with_the_derived_time_step_stay_accurate(tmp_path):
 
 
 @requires_liggghts
+@pytest.mark.parametrize("law", ["hooke", "hertz E=1e7", "hertz E=5e8"])
 @pytest.mark.parametrize("target", ["grain", "wall"])
-def test_binary_collision_matches_liggghts(tmp_path, target):
+def test_binary_collision_matches_liggghts(tmp_path, target, law):
     """The same scene on both engines: the same post-collision velocities to 1e-3 relative (both
-    integrate the same law with the same steps; measured agreement 3e-11)."""
+    integrate the same law with the same steps; measured agreement 3e-11 for hooke/stiffness,
+    4e-10 to 2e-6 for hertz, whose force has an infinite slope at δ = 0)."""
     tables = {}
     for engine in ("liggghts", "native"):
-        result = execute(scene("collision_native", f'geometry.target="{target}"', f'engine="{engine}"'),
-                         tmp_path / engine)
+        if law == "hooke":
+            case = scene("collision_native", f'geometry.target="{target}"', f'engine="{engine}"')
+        else:
+            case = _hertz(target, float(law.split("=")[1]), engine)
+        result = execute(case, tmp_path / engine)
         tables[engine] = pd.read_csv(result.run_dir / "tables" / "collision_trajectory.csv")
     columns = ["vz1"] if target == "wall" else ["vz1", "vz2"]
     liggghts, native = (tables[e][columns].iloc[-1].to_numpy() for e in ("liggghts", "native"))

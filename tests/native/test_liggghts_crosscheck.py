@@ -16,7 +16,7 @@ import pytest
 
 from orchestrator.analysis.silo import orifice_bounds
 from orchestrator.engines.liggghts.geometry import write_silo_meshes
-from orchestrator.engines.native.system import DemSystem, Wall
+from orchestrator.engines.native.system import DemSystem, PairLaw, Wall
 from orchestrator.scene.derived import dem_contact
 
 from .conftest import D, MASS, R, T_C, floor_grain, law, requires_liggghts, scene
@@ -33,15 +33,19 @@ region domain block {domain} units box
 create_box 2 domain
 neighbor {skin} bin
 neigh_modify delay 0
-fix m_kn all property/global kn peratomtypepair 2 {kn_gg} {kn_gw} {kn_gw} {kn_gw}
-fix m_kt all property/global kt peratomtypepair 2 {kt_gg} {kt_gw} {kt_gw} {kt_gw}
-fix m_gn all property/global gamman peratomtypepair 2 {gn} {gn} {gn} {gn}
-fix m_gt all property/global gammat peratomtypepair 2 0 0 0 0
+{law}
 fix m_mu all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}
-pair_style gran model hooke/stiffness tangential history
+pair_style gran model {model} tangential history
 pair_coeff * *
 timestep {dt}
 """
+_HOOKE = """fix m_kn all property/global kn peratomtypepair 2 {kn_gg} {kn_gw} {kn_gw} {kn_gw}
+fix m_kt all property/global kt peratomtypepair 2 {kt_gg} {kt_gw} {kt_gw} {kt_gw}
+fix m_gn all property/global gamman peratomtypepair 2 {gn} {gn} {gn} {gn}
+fix m_gt all property/global gammat peratomtypepair 2 0 0 0 0"""
+_HERTZ = """fix m_E all property/global youngsModulus peratomtype {E} {E}
+fix m_nu all property/global poissonsRatio peratomtype {nu} {nu}
+fix m_e all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}"""
 _ATOMS = """{walls}
 {atoms}
 set type 1 diameter {d} density 2500
@@ -70,24 +74,32 @@ def _native(system: DemSystem, steps: int) -> np.ndarray:
     return np.array([system.v[0, 0], system.v[0, 2], system.w[0, 1], system.x[0, 0], system.x[0, 2]])
 
 
+@pytest.mark.parametrize("model", ["hooke/stiffness", "hertz"])
 @pytest.mark.parametrize("target", ["wall", "grain"])
 @pytest.mark.parametrize("theta", [10, 20, 45])
-def test_oblique_impact_matches_liggghts(tmp_path, target, theta):
-    """µ = 0.1, e_n = 0.885, k_t = 2/7 k_n, rotation: 10° sticks (the tangential spring reverses the
-    slip), 20° is near the transition, 45° slides. Measured agreement: 2e-15 relative."""
+def test_oblique_impact_matches_liggghts(tmp_path, target, theta, model):
+    """µ = 0.1, e_n = 0.885, rotation; hooke/stiffness with k_t = 2/7 k_n, or hertz with E = 5e8 Pa,
+    ν = 0.3 (t_c ≈ 22 µs at a wall; the run lasts 40 µs). With hooke 10° sticks (the tangential
+    spring reverses the slip), 20° is near the transition, 45° slides. Measured agreement: 2e-15
+    relative (hooke), below 1e-9 (hertz)."""
     mu, dt = 0.1, T_C / 100
-    gg, gw = law(0.885, MASS / 2, mu), law(0.885, MASS, mu)
+    if model == "hertz":
+        gg = gw = PairLaw.hertz(5e8, 0.3, 0.885, mu, True)
+        law_text = _HERTZ.format(E=5e8, nu=0.3, e=0.885)
+    else:
+        gg, gw = law(0.885, MASS / 2, mu), law(0.885, MASS, mu)
+        law_text = _HOOKE.format(kn_gg=gg.kn, kn_gw=gw.kn, kt_gg=gg.kt, kt_gw=gw.kt, gn=gg.gamma_n)
     vn, vt = 0.2 * math.cos(math.radians(theta)), 0.2 * math.sin(math.radians(theta))
     gap = 0.25 * T_C * vn
     if target == "wall":  # the second grain waits far away: both decks hold two atoms
         x, v, wall_z = [[0, 0, R + gap], [3 * D, 0, 2 * D]], [[vt, 0, -vn], [0, 0, 0]], 0.0
     else:
         x, v, wall_z = [[0, 0, R + gap / 2], [0, 0, -(R + gap / 2)]], [[vt, 0, -vn], [0, 0, 0]], -3.8 * D
-    steps = math.ceil((gap / vn + 1.5 * T_C) / dt)
-    deck = _HEADER.format(domain="-0.002 0.002 -0.002 0.002 -0.002 0.002", skin=D / 4, kn_gg=gg.kn, kn_gw=gw.kn,
-                          kt_gg=gg.kt, kt_gw=gw.kt, gn=gg.gamma_n, mu=mu, dt=dt)
+    steps = math.ceil((gap / vn + (4.0 if model == "hertz" else 1.5) * T_C) / dt)
+    deck = _HEADER.format(domain="-0.002 0.002 -0.002 0.002 -0.002 0.002", skin=D / 4, law=law_text, model=model,
+                          mu=mu, dt=dt)
     deck += _ATOMS.format(
-        walls=f"fix wall all wall/gran model hooke/stiffness tangential history primitive type 2 zplane {wall_z!r}",
+        walls=f"fix wall all wall/gran model {model} tangential history primitive type 2 zplane {wall_z!r}",
         atoms="\n".join(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r} units box" for p in x), d=D,
         velocities="\n".join(f"set atom {i + 1} vx {u[0]!r} vy 0 vz {u[2]!r}" for i, u in enumerate(v)),
         steps=steps)
@@ -114,8 +126,9 @@ def test_grain_on_the_orifice_edge_and_corner_matches_the_liggghts_floor_mesh(tm
     contact = dem_contact(silo)
     gg, gw = contact.grain_grain, contact.grain_wall
     dt, steps = contact.time_step, 2500
+    law_text = _HOOKE.format(kn_gg=gg.kn, kn_gw=gw.kn, kt_gg=gg.kt, kt_gw=gw.kt, gn=gg.gamma_n)
     deck = _HEADER.format(domain=f"0 {geo.width_x!r} 0 {geo.width_y!r} {-6 * D!r} {geo.height!r}", skin=D / 4,
-                          kn_gg=gg.kn, kn_gw=gw.kn, kt_gg=gg.kt, kt_gw=gw.kt, gn=gg.gamma_n, mu=0.5, dt=dt)
+                          law=law_text, model="hooke/stiffness", mu=0.5, dt=dt)
     deck += _ATOMS.format(
         walls="fix gravity all gravity 9.81 vector 0 0 -1\nfix floor all mesh/surface file floor.stl type 2\n"
               "fix walls all wall/gran model hooke/stiffness tangential history mesh n_meshes 1 meshes floor",

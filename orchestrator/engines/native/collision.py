@@ -15,7 +15,7 @@ import pandas as pd
 
 from orchestrator.analysis.collision import collision_metrics
 from orchestrator.engines.native import kernels
-from orchestrator.engines.native.system import STATUS_TEXT, DemSystem, RunReport, Wall, pair_laws
+from orchestrator.engines.native.system import STATUS_TEXT, DemSystem, RunReport, Wall, scene_pair_laws
 from orchestrator.errors import SolverError
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.io.rundir import RunDirectory
@@ -45,8 +45,7 @@ def collision_system(scene: Scene) -> tuple[DemSystem, int]:
         x, vel, walls = [[0, 0, -(r + gap / 2)], [0, 0, r + gap / 2]], [[0, 0, v / 2], [0, 0, -v / 2]], []
     # as in the deck: grain-wall friction only with the wall_friction effect (which collision
     # scenes cannot name, so a wall impact is frictionless on both engines)
-    gg, gw = pair_laws(contact, (mat.friction, scene.has(Effect.FRICTION)),
-                       (mat.wall_friction, scene.has(Effect.WALL_FRICTION)))
+    gg, gw = scene_pair_laws(scene, contact)
     system = DemSystem(
         x=np.array(x, dtype=float), v=np.array(vel, dtype=float), radius=r, mass=contact.grain_mass,
         grain_grain=gg, grain_wall=gw, dt=contact.time_step, skin=0.25 * mat.diameter, walls=walls,

@@ -24,7 +24,7 @@ SUPPORTED_OUTPUTS = frozenset({Output.COLLISION, Output.FLOW_RATE, Output.ORIFIC
 
 
 class NativeEngine:
-    """Binary collisions and box silos with grainflow's compiled DEM (``hooke/stiffness``)."""
+    """Binary collisions and box silos with grainflow's compiled DEM (``hooke/stiffness`` or ``hertz``)."""
 
     name: ClassVar[str] = "native"
 
@@ -34,18 +34,13 @@ class NativeEngine:
         Raises
         ------
         InputError
-            For a channel geometry, ``material.contact_model = 'hertz'``, the
-            ``rolling_friction`` effect, a time step at or above the Verlet stability limit
+            For a channel geometry, the ``rolling_friction`` effect, a time step at or above the Verlet stability limit
             (2/π) t_c, an output it does not write, or a silo whose grains do not fit the initial
             lattice.
         """
         geo = scene.geometry
         if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
             raise InputError(f"geometry.kind = '{geo.kind}': the native engine runs silo and collision")
-        mat = scene.material
-        if mat.contact_model != "hooke":
-            raise InputError(f"material.contact_model = '{mat.contact_model}': the native engine has only "
-                             "'hooke' (LIGGGHTS hooke/stiffness); use engine = 'liggghts' for 'hertz'")
         if scene.has(Effect.ROLLING_FRICTION):
             raise InputError("effects: 'rolling_friction' is not modelled by the native engine (LIGGGHTS's "
                              "'cdt' model is not reproduced); remove it or use engine = 'liggghts'")

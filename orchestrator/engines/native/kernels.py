@@ -1,9 +1,11 @@
-"""Compiled DEM kernels: LIGGGHTS ``hooke/stiffness`` + ``tangential history`` contacts, walls,
+"""Compiled DEM kernels: LIGGGHTS ``hooke/stiffness`` (or ``hertz``) + ``tangential history`` contacts, walls,
 cell-list neighbours with a Verlet skin, and ``nve/sphere`` velocity Verlet, fused in one loop.
 
 Conventions follow LIGGGHTS 3.8 (``surface_model_default.h``, ``normal_model_hooke_stiffness.h``,
 ``tangential_model_history.h``, ``fix_nve_sphere.cpp``), written here from their equations:
 
+* hertz (a pair type with Y* > 0): k_n, k_t and the absolute dampings follow sqrt(R* δ) as in
+  ``normal_model_hertz.h`` (see :func:`_stiffness`);
 * the pair vector d = x_i - x_j, r = |d|, n = d/r points from j to i; overlap δ = R_i + R_j - r;
   a wall contact takes j as the nearest point of the wall (zero velocity, m_ij = m_i);
 * F_n = k_n δ - m_ij γ_n v_n with v_n = (v_i - v_j)·n (no clamp: the dashpot may pull at the
@@ -40,12 +42,32 @@ FLOOR = 1
 RIM = 2
 #: wall parameter columns: PLANE (axis, position); FLOOR (x0, x1, y0, y1); RIM (ax, ay, bx, by)
 WALL_PARAMETERS = 4
-#: contact parameter columns of a pair type (row 0 grain-grain, row 1 grain-wall)
-KN, KT, GAMMA_N, GAMMA_T, MU = range(5)
+#: contact parameter columns of a pair type (row 0 grain-grain, row 1 grain-wall): hooke/stiffness
+#: k_n, k_t [N/m], γ_n, γ_t per unit m_ij [1/s]; µ; for hertz (Y_EFF > 0) the effective Young
+#: and shear moduli Y*, G* [Pa] and β = ln e / sqrt(ln² e + π²)
+KN, KT, GAMMA_N, GAMMA_T, MU, Y_EFF, G_EFF, BETA = range(8)
+PAIR_PARAMETERS = 8
+#: sqrt(5/6) of LIGGGHTS's Hertz damping
+SQRT_FIVE_SIXTHS = math.sqrt(5.0 / 6.0)
 #: run status codes
 OK, NOT_FINITE, OVERLAP, LOST = 0, 1, 2, 3
 #: INERTIA of a solid sphere, I = INERTIA m R² (LIGGGHTS fix_nve_sphere)
 INERTIA = 0.4
+
+
+@njit(cache=True)
+def _stiffness(pp, row, deltan, meff, reff):
+    """(k_n, k_t [N/m], absolute γ_n, γ_t [kg/s]) of a contact of pair type ``row``: constants of
+    hooke/stiffness (γ × m_ij), or LIGGGHTS's hertz, k_n = 4/3 Y* sqrt(R* δ), k_t = 8 G* sqrt(R* δ),
+    γ = -2 sqrt(5/6) β sqrt(S m_ij) with S_n = 2 Y* sqrt(R* δ), S_t = k_t."""
+    y_eff = pp[row, Y_EFF]
+    if y_eff > 0.0:
+        root = math.sqrt(reff * deltan)
+        s_n = 2.0 * y_eff * root
+        s_t = 8.0 * pp[row, G_EFF] * root
+        damping = -2.0 * SQRT_FIVE_SIXTHS * pp[row, BETA]
+        return 4.0 / 3.0 * y_eff * root, s_t, damping * math.sqrt(s_n * meff), damping * math.sqrt(s_t * meff)
+    return pp[row, KN], pp[row, KT], meff * pp[row, GAMMA_N], meff * pp[row, GAMMA_T]
 
 
 @njit(cache=True)
@@ -148,7 +170,7 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
         f[i, 1] = m * gy
         f[i, 2] = m * gz
         tq[i, 0] = tq[i, 1] = tq[i, 2] = 0.0
-    kn, kt, gn, gt, mu = pp[0, KN], pp[0, KT], pp[0, GAMMA_N], pp[0, GAMMA_T], pp[0, MU]
+    mu = pp[0, MU]
     worst = 0.0
     for i in range(n):
         if not alive[i]:
@@ -173,11 +195,12 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
             worst = max(worst, deltan / (2.0 * max(ri, rad[j])))
             mj = mass[j]
             meff = mi * mj / (mi + mj)
+            kn, kt, gn_abs, gt_abs = _stiffness(pp, 0, deltan, meff, ri * rad[j] / (ri + rad[j]))
             vr1 = v[i, 0] - v[j, 0]
             vr2 = v[i, 1] - v[j, 1]
             vr3 = v[i, 2] - v[j, 2]
             vn = vr1 * nx + vr2 * ny + vr3 * nz
-            fn = kn * deltan - meff * gn * vn
+            fn = kn * deltan - gn_abs * vn
             f1, f2, f3 = fn * nx, fn * ny, fn * nz
             if friction_gg:
                 vt1, vt2, vt3 = vr1 - vn * nx, vr2 - vn * ny, vr3 - vn * nz
@@ -190,7 +213,7 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
                     vt1 -= dz * wr2 - dy * wr3
                     vt2 -= dx * wr3 - dz * wr1
                     vt3 -= dy * wr1 - dx * wr2
-                t1, t2, t3 = _tangential(shear, k, nx, ny, nz, vt1, vt2, vt3, fn, kt, meff * gt, mu, dt, update)
+                t1, t2, t3 = _tangential(shear, k, nx, ny, nz, vt1, vt2, vt3, fn, kt, gt_abs, mu, dt, update)
                 f1 += t1
                 f2 += t2
                 f3 += t3
@@ -210,7 +233,7 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
             f[j, 0] -= f1
             f[j, 1] -= f2
             f[j, 2] -= f3
-    kn, kt, gn, gt, mu = pp[1, KN], pp[1, KT], pp[1, GAMMA_N], pp[1, GAMMA_T], pp[1, MU]
+    mu = pp[1, MU]
     for i in range(n):
         if not alive[i]:
             continue
@@ -238,8 +261,9 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
             nx, ny, nz = dx * rinv, dy * rinv, dz * rinv
             deltan = ri - r
             worst = max(worst, deltan / (2.0 * ri))
+            kn, kt, gn_abs, gt_abs = _stiffness(pp, 1, deltan, mi, ri)
             vn = v[i, 0] * nx + v[i, 1] * ny + v[i, 2] * nz
-            fn = kn * deltan - mi * gn * vn
+            fn = kn * deltan - gn_abs * vn
             f1, f2, f3 = fn * nx, fn * ny, fn * nz
             if friction_gw:
                 vt1, vt2, vt3 = v[i, 0] - vn * nx, v[i, 1] - vn * ny, v[i, 2] - vn * nz
@@ -251,7 +275,7 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
                     vt1 -= dz * wr2 - dy * wr3
                     vt2 -= dx * wr3 - dz * wr1
                     vt3 -= dy * wr1 - dx * wr2
-                t1, t2, t3 = _tangential(wall_shear[i], e, nx, ny, nz, vt1, vt2, vt3, fn, kt, mi * gt, mu, dt,
+                t1, t2, t3 = _tangential(wall_shear[i], e, nx, ny, nz, vt1, vt2, vt3, fn, kt, gt_abs, mu, dt,
                                          update)
                 f1 += t1
                 f2 += t2

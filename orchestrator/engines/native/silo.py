@@ -29,7 +29,7 @@ from orchestrator.analysis.silo_levels import (DEFAULT_SNAPSHOTS, FILL_PACKING, 
 from orchestrator.analysis.silo_snapshots import SiloSnapshotSeries
 from orchestrator.engines.base import ProgressCallback, RunOptions
 from orchestrator.engines.native import kernels
-from orchestrator.engines.native.system import STATUS_TEXT, DemSystem, Wall, pair_laws
+from orchestrator.engines.native.system import STATUS_TEXT, DemSystem, Wall, scene_pair_laws
 from orchestrator.errors import InputError, SolverError
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.io.dump import Snapshot, snapshot_to_vtk
@@ -172,8 +172,7 @@ def silo_system(scene: Scene) -> tuple[DemSystem, SiloLevels, str]:
     rng = np.random.default_rng(scene.seed)
     g = scene.gravity if scene.has(Effect.GRAVITY) else 0.0
     v = rng.uniform(-1.0, 1.0, x.shape) * INITIAL_SPEED * math.sqrt(max(g, 1.0) * d)
-    gg, gw = pair_laws(contact, (mat.friction, scene.has(Effect.FRICTION)),
-                       (mat.wall_friction, scene.has(Effect.WALL_FRICTION)))
+    gg, gw = scene_pair_laws(scene, contact)
     x0, x1, y0, y1 = orifice_bounds(geo)
     lateral = (-d, geo.width_x + d) if not geo.periodic_x else (-np.inf, np.inf)
     depth = (-d, geo.width_y + d) if not geo.periodic_y else (-np.inf, np.inf)

@@ -6,6 +6,7 @@ one directly to set up verification cases (oblique impacts, a sliding sphere).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -13,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrator.engines.native import kernels
+from orchestrator.scene import Effect, Scene
 from orchestrator.scene.derived import DemContact, PairContact
 
 #: A run stops (SolverError) when an overlap exceeds this fraction of the diameter.
@@ -28,8 +30,10 @@ STATUS_TEXT = {
 
 @dataclass(frozen=True)
 class PairLaw:
-    """One pair type's ``hooke/stiffness`` parameters: k_n, k_t [N/m]; γ_n, γ_t per unit m_ij
-    [1/s] (LIGGGHTS's non-absolute damping); µ; ``friction`` False skips the tangential force."""
+    """One pair type's contact law. ``hooke/stiffness``: k_n, k_t [N/m]; γ_n, γ_t per unit m_ij
+    [1/s] (LIGGGHTS's non-absolute damping). ``hertz`` (youngs_eff > 0): Y*, G* [Pa] and
+    β = ln e / sqrt(ln² e + π²), the stiffness and damping following the overlap. µ; ``friction``
+    False skips the tangential force."""
 
     kn: float
     kt: float
@@ -37,11 +41,29 @@ class PairLaw:
     gamma_t: float
     mu: float
     friction: bool
+    youngs_eff: float = 0.0
+    shear_eff: float = 0.0
+    beta: float = 0.0
 
     @classmethod
     def from_pair(cls, pair: PairContact, mu: float, friction: bool) -> "PairLaw":
-        """The law of a pair type derived by :func:`orchestrator.scene.derived.dem_contact`."""
+        """The hooke/stiffness law of a pair type derived by :func:`orchestrator.scene.derived.dem_contact`."""
         return cls(pair.kn, pair.kt, pair.gamma_n, pair.gamma_t, mu if friction else 0.0, friction)
+
+    @classmethod
+    def hertz(cls, youngs_modulus: float, poisson_ratio: float, restitution: float, mu: float,
+              friction: bool) -> "PairLaw":
+        """LIGGGHTS's ``hertz`` between two bodies of one material (E [Pa], ν; walls too):
+        Y* = E / (2 (1 - ν²)), G* = E / (4 (2 - ν)(1 + ν)), β from e (thesis §2.4's e_n)."""
+        log_e = math.log(restitution)
+        return cls(0.0, 0.0, 0.0, 0.0, mu if friction else 0.0, friction,
+                   youngs_modulus / (2.0 * (1.0 - poisson_ratio**2)),
+                   youngs_modulus / (4.0 * (2.0 - poisson_ratio) * (1.0 + poisson_ratio)),
+                   log_e / math.sqrt(log_e**2 + math.pi**2))
+
+    def row(self) -> list[float]:
+        """The kernels' parameter row (columns kernels.KN ... kernels.BETA)."""
+        return [self.kn, self.kt, self.gamma_n, self.gamma_t, self.mu, self.youngs_eff, self.shear_eff, self.beta]
 
 
 @dataclass(frozen=True)
@@ -124,7 +146,7 @@ class DemSystem:
         return kinds, params
 
     def _laws(self) -> NDArray[np.float64]:
-        return np.array([[p.kn, p.kt, p.gamma_n, p.gamma_t, p.mu] for p in (self.grain_grain, self.grain_wall)])
+        return np.array([law.row() for law in (self.grain_grain, self.grain_wall)])
 
     def _common(self) -> tuple:
         kinds, params = self._walls()
@@ -204,8 +226,12 @@ class DemSystem:
         return int(self._nbr.shape[0])
 
 
-def pair_laws(contact: DemContact, friction_gg: tuple[float, bool],
-              friction_gw: tuple[float, bool]) -> tuple[PairLaw, PairLaw]:
-    """Grain–grain and grain–wall laws of a scene's derived contact; ``friction_*`` = (µ, effect on)."""
-    return (PairLaw.from_pair(contact.grain_grain, *friction_gg), PairLaw.from_pair(contact.grain_wall, *friction_gw))
-
+def scene_pair_laws(scene: Scene, contact: DemContact) -> tuple[PairLaw, PairLaw]:
+    """Grain–grain and grain–wall laws of a DEM scene: µ with the ``friction`` effect, µ_wall with
+    ``wall_friction`` (as the LIGGGHTS decks: without the effect, no tangential force)."""
+    mat = scene.material
+    frictions = ((mat.friction, scene.has(Effect.FRICTION)), (mat.wall_friction, scene.has(Effect.WALL_FRICTION)))
+    if mat.contact_model == "hertz":
+        return tuple(PairLaw.hertz(mat.youngs_modulus, mat.poisson_ratio, mat.restitution, mu, on)
+                     for mu, on in frictions)
+    return (PairLaw.from_pair(contact.grain_grain, *frictions[0]), PairLaw.from_pair(contact.grain_wall, *frictions[1]))

@@ -52,13 +52,6 @@ def test_elastic_hertz_impact_lasts_the_hertz_contact_time(tmp_path, target):
     assert abs(m["restitution_relative_error"]) < 1e-6
 
 
-def test_rolling_friction_is_refused_naming_the_effect():
-    raw = _raw("silo_small_native")
-    raw["effects"] = [*raw["effects"], "rolling_friction"]
-    with pytest.raises(InputError, match="'rolling_friction'"):
-        get_engine("native").check(scene_from_dict(raw))
-
-
 def test_outputs_the_engine_does_not_write_are_refused():
     with pytest.raises(InputError, match="janssen_stress"):
         get_engine("native").check(scene("silo_small_native", 'outputs=["janssen_stress"]'))

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import shutil
 import subprocess
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +36,8 @@ neighbor {skin} bin
 neigh_modify delay 0
 {law}
 fix m_mu all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}
-pair_style gran model {model} tangential history
+fix m_mur all property/global coefficientRollingFriction peratomtypepair 2 {mur} {mur} {mur} {mur}
+pair_style gran model {model} tangential history{rolling}
 pair_coeff * *
 timestep {dt}
 """
@@ -74,20 +76,23 @@ def _native(system: DemSystem, steps: int) -> np.ndarray:
     return np.array([system.v[0, 0], system.v[0, 2], system.w[0, 1], system.x[0, 0], system.x[0, 2]])
 
 
-@pytest.mark.parametrize("model", ["hooke/stiffness", "hertz"])
+@pytest.mark.parametrize("model,mu_roll,spin", [("hooke/stiffness", 0.0, 0.0), ("hertz", 0.0, 0.0),
+                                                ("hooke/stiffness", 0.1, 500.0), ("hertz", 0.1, -500.0)],
+                         ids=["hooke", "hertz", "hooke rolling cdt", "hertz rolling cdt"])
 @pytest.mark.parametrize("target", ["wall", "grain"])
 @pytest.mark.parametrize("theta", [10, 20, 45])
-def test_oblique_impact_matches_liggghts(tmp_path, target, theta, model):
+def test_oblique_impact_matches_liggghts(tmp_path, target, theta, model, mu_roll, spin):
     """µ = 0.1, e_n = 0.885, rotation; hooke/stiffness with k_t = 2/7 k_n, or hertz with E = 5e8 Pa,
     ν = 0.3 (t_c ≈ 22 µs at a wall; the run lasts 40 µs). With hooke 10° sticks (the tangential
-    spring reverses the slip), 20° is near the transition, 45° slides. Measured agreement: 2e-15
-    relative (hooke), below 1e-9 (hertz)."""
+    spring reverses the slip), 20° is near the transition, 45° slides. With rolling friction
+    (``cdt``, µ_r = 0.1) the grain also spins at ±500 rad/s before the impact. Measured agreement:
+    2e-15 relative (hooke), below 1e-9 (hertz)."""
     mu, dt = 0.1, T_C / 100
     if model == "hertz":
-        gg = gw = PairLaw.hertz(5e8, 0.3, 0.885, mu, True)
+        gg = gw = replace(PairLaw.hertz(5e8, 0.3, 0.885, mu, True), rolling=mu_roll)
         law_text = _HERTZ.format(E=5e8, nu=0.3, e=0.885)
     else:
-        gg, gw = law(0.885, MASS / 2, mu), law(0.885, MASS, mu)
+        gg, gw = replace(law(0.885, MASS / 2, mu), rolling=mu_roll), replace(law(0.885, MASS, mu), rolling=mu_roll)
         law_text = _HOOKE.format(kn_gg=gg.kn, kn_gw=gw.kn, kt_gg=gg.kt, kt_gw=gw.kt, gn=gg.gamma_n)
     vn, vt = 0.2 * math.cos(math.radians(theta)), 0.2 * math.sin(math.radians(theta))
     gap = 0.25 * T_C * vn
@@ -97,15 +102,18 @@ def test_oblique_impact_matches_liggghts(tmp_path, target, theta, model):
         x, v, wall_z = [[0, 0, R + gap / 2], [0, 0, -(R + gap / 2)]], [[vt, 0, -vn], [0, 0, 0]], -3.8 * D
     steps = math.ceil((gap / vn + (4.0 if model == "hertz" else 1.5) * T_C) / dt)
     deck = _HEADER.format(domain="-0.002 0.002 -0.002 0.002 -0.002 0.002", skin=D / 4, law=law_text, model=model,
-                          mu=mu, dt=dt)
+                          mu=mu, mur=mu_roll, rolling=" rolling_friction cdt" if mu_roll else "", dt=dt)
     deck += _ATOMS.format(
-        walls=f"fix wall all wall/gran model {model} tangential history primitive type 2 zplane {wall_z!r}",
+        walls=f"fix wall all wall/gran model {model} tangential history{' rolling_friction cdt' if mu_roll else ''} "
+              f"primitive type 2 zplane {wall_z!r}",
         atoms="\n".join(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r} units box" for p in x), d=D,
-        velocities="\n".join(f"set atom {i + 1} vx {u[0]!r} vy 0 vz {u[2]!r}" for i, u in enumerate(v)),
+        velocities="\n".join(f"set atom {i + 1} vx {u[0]!r} vy 0 vz {u[2]!r}" for i, u in enumerate(v))
+        + f"\nset atom 1 omegax 0 omegay {spin!r} omegaz 0",
         steps=steps)
     liggghts = _liggghts(tmp_path, deck)
-    system = DemSystem(x=np.array(x, float), v=np.array(v, float), radius=R, mass=MASS, grain_grain=gg,
-                       grain_wall=gw, dt=dt, skin=D / 4, walls=[Wall.plane(2, wall_z)], rotation=True)
+    system = DemSystem(x=np.array(x, float), v=np.array(v, float), w=np.array([[0.0, spin, 0.0], [0.0, 0.0, 0.0]]),
+                       radius=R, mass=MASS, grain_grain=gg, grain_wall=gw, dt=dt, skin=D / 4,
+                       walls=[Wall.plane(2, wall_z)], rotation=True)
     native = _native(system, steps)
     assert native[:3] == pytest.approx(liggghts[:3], rel=1e-9, abs=1e-12 * np.abs(liggghts[:3]).max())
 
@@ -128,7 +136,7 @@ def test_grain_on_the_orifice_edge_and_corner_matches_the_liggghts_floor_mesh(tm
     dt, steps = contact.time_step, 2500
     law_text = _HOOKE.format(kn_gg=gg.kn, kn_gw=gw.kn, kt_gg=gg.kt, kt_gw=gw.kt, gn=gg.gamma_n)
     deck = _HEADER.format(domain=f"0 {geo.width_x!r} 0 {geo.width_y!r} {-6 * D!r} {geo.height!r}", skin=D / 4,
-                          law=law_text, model="hooke/stiffness", mu=0.5, dt=dt)
+                          law=law_text, model="hooke/stiffness", mu=0.5, mur=0.0, rolling="", dt=dt)
     deck += _ATOMS.format(
         walls="fix gravity all gravity 9.81 vector 0 0 -1\nfix floor all mesh/surface file floor.stl type 2\n"
               "fix walls all wall/gran model hooke/stiffness tangential history mesh n_meshes 1 meshes floor",

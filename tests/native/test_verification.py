@@ -4,6 +4,7 @@ of Chung & Ooi 2011): normal impacts, energy conservation, oblique impacts, a sl
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -144,6 +145,24 @@ def test_sphere_sliding_on_a_plane_starts_rolling_at_two_sevenths():
     assert rolling == pytest.approx(t_star, rel=5e-3)
     assert vx[-1] == pytest.approx(5 / 7 * v0, rel=3e-3)
     assert spin[-1] == pytest.approx(5 / 7 * v0, rel=3e-3)
+
+
+def test_rolling_friction_decelerates_a_rolling_sphere_at_five_sevenths_mu_r_g():
+    """LIGGGHTS's rolling_friction cdt: a torque µ_r k_n δ R against the spin. A sphere rolling
+    without slip (v = ωR) on a plane then decelerates at (5/7) µ_r g (the torque µ_r m g R shared
+    between translation and rotation, I = (2/5) m R²). Measured: to 1e-7."""
+    mu, mu_roll, g, v0 = 0.5, 0.05, 9.81, 0.1
+    pair = replace(law(0.885, MASS, mu), rolling=mu_roll)
+    system = DemSystem(x=np.array([[0.0, 0.0, R - MASS * g / pair.kn]]), v=np.array([[v0, 0.0, 0.0]]),
+                       w=np.array([[0.0, v0 / R, 0.0]]), radius=R, mass=MASS, grain_grain=pair, grain_wall=pair,
+                       dt=T_C / 50, skin=D / 4, walls=[Wall.plane(2, 0.0)], rotation=True, gravity=(0.0, 0.0, -g))
+    steps = int(0.03 / system.dt)
+    trace = system.run(steps, trace_grains=1).trace
+    t = (np.arange(steps) + 1) * system.dt
+    rolling = t > 0.002  # after the start's small transient
+    deceleration = -np.polyfit(t[rolling], trace[rolling, 0, 3], 1)[0]
+    assert deceleration == pytest.approx(5 / 7 * mu_roll * g, rel=1e-5)
+    assert np.allclose(trace[rolling, 0, 3], trace[rolling, 0, 7] * R, rtol=1e-3)  # still rolling
 
 
 def test_dilute_elastic_gas_in_a_periodic_box_keeps_its_energy():

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 from orchestrator.engines.base import RunOptions
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
-from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry
+from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.scene.derived import dem_contact, derived_summary
 from orchestrator.scene.model import VERLET_STABILITY_FRACTION
 
@@ -34,16 +34,13 @@ class NativeEngine:
         Raises
         ------
         InputError
-            For a channel geometry, the ``rolling_friction`` effect, a time step at or above the Verlet stability limit
+            For a channel geometry, a time step at or above the Verlet stability limit
             (2/π) t_c, an output it does not write, or a silo whose grains do not fit the initial
             lattice.
         """
         geo = scene.geometry
         if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
             raise InputError(f"geometry.kind = '{geo.kind}': the native engine runs silo and collision")
-        if scene.has(Effect.ROLLING_FRICTION):
-            raise InputError("effects: 'rolling_friction' is not modelled by the native engine (LIGGGHTS's "
-                             "'cdt' model is not reproduced); remove it or use engine = 'liggghts'")
         contact = dem_contact(scene)
         stable = VERLET_STABILITY_FRACTION * contact.min_contact_time
         if contact.time_step >= stable:

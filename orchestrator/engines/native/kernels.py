@@ -15,7 +15,8 @@ Conventions follow LIGGGHTS 3.8 (``surface_model_default.h``, ``normal_model_hoo
 * the shear history s += v_t,rel dt is then projected on the tangent plane (its normal part
   removed, its length not restored); F_t = -k_t s; if |F_t| > µ|F_n| it is scaled to µ|F_n| and
   s = -F_t/k_t, else F_t -= m_ij γ_t v_t,rel; s is zeroed as soon as the surfaces separate;
-* torques τ_i = -c_i n × F_t, τ_j = -c_j n × F_t; I = 0.4 m R²;
+* torques τ_i = -c_i n × F_t, τ_j = -c_j n × F_t; I = 0.4 m R²; rolling friction ``cdt``
+  (µ_r > 0) adds -µ_r k_n δ R* along the relative spin, tangent part only (see :func:`_rolling_torque`);
 * a step: v += dt/2 F/m, x += dt v, ω += dt/2 τ/I; neighbours if a grain moved more than
   skin/2; forces (gravity m g included); v += dt/2 F/m, ω += dt/2 τ/I.
 
@@ -44,9 +45,9 @@ RIM = 2
 WALL_PARAMETERS = 4
 #: contact parameter columns of a pair type (row 0 grain-grain, row 1 grain-wall): hooke/stiffness
 #: k_n, k_t [N/m], γ_n, γ_t per unit m_ij [1/s]; µ; for hertz (Y_EFF > 0) the effective Young
-#: and shear moduli Y*, G* [Pa] and β = ln e / sqrt(ln² e + π²)
-KN, KT, GAMMA_N, GAMMA_T, MU, Y_EFF, G_EFF, BETA = range(8)
-PAIR_PARAMETERS = 8
+#: and shear moduli Y*, G* [Pa] and β = ln e / sqrt(ln² e + π²); µ_r of LIGGGHTS's rolling
+#: friction ``cdt`` (0: none)
+KN, KT, GAMMA_N, GAMMA_T, MU, Y_EFF, G_EFF, BETA, MU_ROLL = range(9)
 #: sqrt(5/6) of LIGGGHTS's Hertz damping
 SQRT_FIVE_SIXTHS = math.sqrt(5.0 / 6.0)
 #: run status codes
@@ -68,6 +69,20 @@ def _stiffness(pp, row, deltan, meff, reff):
         damping = -2.0 * SQRT_FIVE_SIXTHS * pp[row, BETA]
         return 4.0 / 3.0 * y_eff * root, s_t, damping * math.sqrt(s_n * meff), damping * math.sqrt(s_t * meff)
     return pp[row, KN], pp[row, KT], meff * pp[row, GAMMA_N], meff * pp[row, GAMMA_T]
+
+
+@njit(cache=True)
+def _rolling_torque(mu_roll, kn, deltan, reff, w1, w2, w3, nx, ny, nz):
+    """LIGGGHTS's ``rolling_friction cdt`` torque on grain i (to subtract; j gets it added):
+    µ_r k_n δ R* along the relative spin ω_i - ω_j (ω_i at a wall), its part along n removed
+    (``torsionTorque off``); zero without relative spin."""
+    magnitude = math.sqrt(w1 * w1 + w2 * w2 + w3 * w3)
+    if magnitude == 0.0:
+        return 0.0, 0.0, 0.0
+    scale = mu_roll * kn * deltan * reff / magnitude
+    r1, r2, r3 = scale * w1, scale * w2, scale * w3
+    along = r1 * nx + r2 * ny + r3 * nz
+    return r1 - along * nx, r2 - along * ny, r3 - along * nz
 
 
 @njit(cache=True)
@@ -170,7 +185,7 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
         f[i, 1] = m * gy
         f[i, 2] = m * gz
         tq[i, 0] = tq[i, 1] = tq[i, 2] = 0.0
-    mu = pp[0, MU]
+    mu, mu_roll = pp[0, MU], pp[0, MU_ROLL]
     worst = 0.0
     for i in range(n):
         if not alive[i]:
@@ -195,7 +210,8 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
             worst = max(worst, deltan / (2.0 * max(ri, rad[j])))
             mj = mass[j]
             meff = mi * mj / (mi + mj)
-            kn, kt, gn_abs, gt_abs = _stiffness(pp, 0, deltan, meff, ri * rad[j] / (ri + rad[j]))
+            reff = ri * rad[j] / (ri + rad[j])
+            kn, kt, gn_abs, gt_abs = _stiffness(pp, 0, deltan, meff, reff)
             vr1 = v[i, 0] - v[j, 0]
             vr2 = v[i, 1] - v[j, 1]
             vr3 = v[i, 2] - v[j, 2]
@@ -227,13 +243,22 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
                     tq[j, 0] -= crj * c1
                     tq[j, 1] -= crj * c2
                     tq[j, 2] -= crj * c3
+            if rotation and mu_roll > 0.0:
+                r1, r2, r3 = _rolling_torque(mu_roll, kn, deltan, reff, w[i, 0] - w[j, 0], w[i, 1] - w[j, 1],
+                                             w[i, 2] - w[j, 2], nx, ny, nz)
+                tq[i, 0] -= r1
+                tq[i, 1] -= r2
+                tq[i, 2] -= r3
+                tq[j, 0] += r1
+                tq[j, 1] += r2
+                tq[j, 2] += r3
             f[i, 0] += f1
             f[i, 1] += f2
             f[i, 2] += f3
             f[j, 0] -= f1
             f[j, 1] -= f2
             f[j, 2] -= f3
-    mu = pp[1, MU]
+    mu, mu_roll = pp[1, MU], pp[1, MU_ROLL]
     for i in range(n):
         if not alive[i]:
             continue
@@ -284,6 +309,11 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
                     tq[i, 0] -= cri * (ny * t3 - nz * t2)
                     tq[i, 1] -= cri * (nz * t1 - nx * t3)
                     tq[i, 2] -= cri * (nx * t2 - ny * t1)
+            if rotation and mu_roll > 0.0:
+                r1, r2, r3 = _rolling_torque(mu_roll, kn, deltan, ri, w[i, 0], w[i, 1], w[i, 2], nx, ny, nz)
+                tq[i, 0] -= r1
+                tq[i, 1] -= r2
+                tq[i, 2] -= r3
             f[i, 0] += f1
             f[i, 1] += f2
             f[i, 2] += f3

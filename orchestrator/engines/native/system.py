@@ -7,7 +7,7 @@ one directly to set up verification cases (oblique impacts, a sliding sphere).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
@@ -33,7 +33,7 @@ class PairLaw:
     """One pair type's contact law. ``hooke/stiffness``: k_n, k_t [N/m]; γ_n, γ_t per unit m_ij
     [1/s] (LIGGGHTS's non-absolute damping). ``hertz`` (youngs_eff > 0): Y*, G* [Pa] and
     β = ln e / sqrt(ln² e + π²), the stiffness and damping following the overlap. µ; ``friction``
-    False skips the tangential force."""
+    False skips the tangential force; ``rolling`` µ_r of LIGGGHTS's ``rolling_friction cdt``."""
 
     kn: float
     kt: float
@@ -44,6 +44,7 @@ class PairLaw:
     youngs_eff: float = 0.0
     shear_eff: float = 0.0
     beta: float = 0.0
+    rolling: float = 0.0  # µ_r of rolling_friction cdt (needs rotation)
 
     @classmethod
     def from_pair(cls, pair: PairContact, mu: float, friction: bool) -> "PairLaw":
@@ -63,7 +64,8 @@ class PairLaw:
 
     def row(self) -> list[float]:
         """The kernels' parameter row (columns kernels.KN ... kernels.BETA)."""
-        return [self.kn, self.kt, self.gamma_n, self.gamma_t, self.mu, self.youngs_eff, self.shear_eff, self.beta]
+        return [self.kn, self.kt, self.gamma_n, self.gamma_t, self.mu, self.youngs_eff, self.shear_eff, self.beta,
+                self.rolling]
 
 
 @dataclass(frozen=True)
@@ -232,6 +234,11 @@ def scene_pair_laws(scene: Scene, contact: DemContact) -> tuple[PairLaw, PairLaw
     mat = scene.material
     frictions = ((mat.friction, scene.has(Effect.FRICTION)), (mat.wall_friction, scene.has(Effect.WALL_FRICTION)))
     if mat.contact_model == "hertz":
-        return tuple(PairLaw.hertz(mat.youngs_modulus, mat.poisson_ratio, mat.restitution, mu, on)
-                     for mu, on in frictions)
-    return (PairLaw.from_pair(contact.grain_grain, *frictions[0]), PairLaw.from_pair(contact.grain_wall, *frictions[1]))
+        laws = [PairLaw.hertz(mat.youngs_modulus, mat.poisson_ratio, mat.restitution, mu, on) for mu, on in frictions]
+    else:
+        laws = [PairLaw.from_pair(pair, mu, on) for pair, (mu, on) in zip((contact.grain_grain, contact.grain_wall),
+                                                                          frictions)]
+    # the deck's rolling_friction cdt: one µ_r for every contact
+    rolling = mat.rolling_friction if scene.has(Effect.ROLLING_FRICTION) else 0.0
+    grain_grain, grain_wall = (replace(law, rolling=rolling) for law in laws)
+    return grain_grain, grain_wall

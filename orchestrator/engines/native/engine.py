@@ -1,7 +1,7 @@
 """The ``native`` engine: grainflow's own soft-sphere DEM (numba), LIGGGHTS's contact law.
 
 It runs the collision and box-silo scenes the ``liggghts`` engine runs, with the same
-``hooke/stiffness`` contacts, and hands its records to the same analysis
+``hooke/stiffness`` or ``hertz`` contacts (and ``rolling_friction cdt``), and hands its records to the same analysis
 (:mod:`orchestrator.analysis.collision`, :mod:`orchestrator.analysis.silo`), so both write the
 same ``tables/``, ``figures/`` and metric keys. Run directory: ``work/`` holds ``collision.txt``
 or ``flow.txt`` (the engine's raw records), ``logs/native.log`` the run's log.

@@ -21,8 +21,8 @@ Conventions follow LIGGGHTS 3.8 (``surface_model_default.h``, ``normal_model_hoo
   skin/2; forces (gravity m g included); v += dt/2 F/m, ω += dt/2 τ/I.
 
 Effects the scene does not name are not computed: ``friction`` flags (per pair type) skip the
-whole tangential part, ``rotation`` skips lever arms, torques and ω, a zero gravity vector is
-not added.
+whole tangential part, ``rotation`` skips lever arms, torques and ω, µ_r = 0 skips the rolling
+torque, a zero gravity vector is not added.
 
 Walls are elements of :data:`PLANE` (a two-sided infinite plane x_axis = position, as LIGGGHTS's
 ``primitive`` walls), :data:`FLOOR` (z = 0 outside the rectangular orifice, everywhere while

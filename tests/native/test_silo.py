@@ -15,6 +15,9 @@ from orchestrator.engines.native import kernels
 from orchestrator.engines.native.silo import silo_system, silo_walls
 from orchestrator.errors import SolverError
 from orchestrator.execute import execute
+from orchestrator.paths import SCENES
+from orchestrator.scene import scene_from_dict
+from orchestrator.scene.loading import apply_overrides, read_toml
 
 from .conftest import scene
 
@@ -117,3 +120,16 @@ def test_particles_vtk_writes_every_grain_of_each_snapshot(tmp_path):
     assert len(files) == result.metrics["snapshots"] == 5
     cloud = pyvista.read(files[-1])
     assert cloud.n_points == 300 and {"radius", "velocity", "omegay"} <= set(cloud.point_data.keys())
+
+
+def test_hertz_and_rolling_friction_discharge_stably(tmp_path):
+    """The silo with LIGGGHTS's hertz law (E = 5e6 Pa, the softest LIGGGHTS accepts) and rolling
+    friction µ_r = 0.05: the short discharge completes, flows and keeps overlaps bounded."""
+    raw = apply_overrides(read_toml(SCENES / "silo_small_native.toml"),
+                          [*TINY, 'material.contact_model="hertz"', "material.youngs_modulus=5e6",
+                           "material.rolling_friction=0.05", "numerics.duration=0.015", "geometry.height=7e-3",
+                           "numerics.settle_time=0.005",
+                           'effects=["gravity","friction","wall_friction","rotation","rolling_friction","recycling"]'])
+    del raw["material"]["contact_time"]
+    m = execute(scene_from_dict(raw), tmp_path).metrics
+    assert m["flow_rate_grains_per_s"] > 0 and m["max_overlap_over_d"] < 0.2

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 from orchestrator.analysis.silo import literature_flow_rate
 from orchestrator.scene import Scene, SiloGeometry
@@ -83,3 +84,14 @@ def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
     if q_estimate > 0:
         chunk_time = min(chunk_time, RECYCLE_FRACTION * n_grains / q_estimate)
     return max(MIN_CHUNK_STEPS, int(chunk_time / dt))
+
+
+def flow_every(discharge_steps: int, chunk_steps: int, target_precision: Optional[float]) -> int:
+    """Steps between two samples of the flow record.
+
+    FLOW_SAMPLES over the planned discharge; with a target precision the duration is only an
+    upper bound and the run may stop after a small part of it, so the record is sampled at least
+    once a chunk (the stop is decided once a chunk anyway), however long the bound.
+    """
+    every = max(1, discharge_steps // FLOW_SAMPLES)
+    return every if target_precision is None else min(every, chunk_steps)

@@ -133,3 +133,15 @@ def test_hertz_and_rolling_friction_discharge_stably(tmp_path):
     del raw["material"]["contact_time"]
     m = execute(scene_from_dict(raw), tmp_path).metrics
     assert m["flow_rate_grains_per_s"] > 0 and m["max_overlap_over_d"] < 0.2
+
+
+def test_target_precision_stops_the_discharge_once_q_is_known(tmp_path):
+    """numerics.target_precision: between two chunks the shared stop rule looks at the flow record;
+    the discharge ends as soon as Q's relative 95 % half-width meets the target, with the same
+    early-stop metrics as the LIGGGHTS engine."""
+    m = execute(scene("silo_small_native", *TINY, "numerics.duration=0.5", "numerics.target_precision=0.25"),
+                tmp_path).metrics
+    assert m["stopped_early"] is True
+    assert m["discharge_simulated_s"] < 0.5 and m["discharge_time_saved_s"] > 0
+    assert m["stop_decision_relative_ci95"] <= 0.25
+    assert m["flow_rate_relative_ci95"] <= 0.25 * 1.1  # the final estimate, a few samples later

@@ -23,7 +23,7 @@ import numpy as np
 import orchestrator
 from orchestrator.analysis.silo import PACKING_SLAB, orifice_bounds
 from orchestrator.analysis.silo_levels import (  # noqa: F401  (FILL_PACKING: read by the engine and results)
-    DEFAULT_SNAPSHOTS, FILL_PACKING, FLOW_SAMPLES, recycle_chunk_steps)
+    DEFAULT_SNAPSHOTS, FILL_PACKING, flow_every, recycle_chunk_steps)
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
@@ -498,17 +498,6 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         janssen_steps=janssen_steps,
         janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
     )
-
-
-def flow_every(discharge_steps: int, chunk_steps: int, target_precision: Optional[float]) -> int:
-    """Steps between two samples of the flow record.
-
-    FLOW_SAMPLES over the planned discharge; with a target precision the duration is only an
-    upper bound and the run may stop after a small part of it, so the record is sampled at least
-    once a chunk (the stop is decided once a chunk anyway), however long the bound.
-    """
-    every = max(1, discharge_steps // FLOW_SAMPLES)
-    return every if target_precision is None else min(every, chunk_steps)
 
 
 def template_context(settings: DeckSettings) -> dict[str, Any]:

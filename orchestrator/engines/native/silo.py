@@ -1,15 +1,17 @@
-"""The box silo on the native engine: lattice fill, settle, open, discharge with recycling.
+"""The box silo on the native engine: pour, settle, open, discharge with recycling.
 
 The case is the LIGGGHTS engine's (levels and sampling rules from
 :mod:`orchestrator.analysis.silo_levels`): side walls as planes (or periodic x/y), the floor
 z = 0 with its orifice as exact geometry (plane outside the hole, the hole's four edges as
 segments), a lid closing the orifice while the grains settle, a catch plane below the deletion
-level, a counting plane COUNT_DEPTH d below the floor. Only the filling differs: the N grains are poured at once from random
-non-overlapping places of the whole box (random sequential insertion, deterministic for the
-scene's seed; a jittered lattice when the box is too full for that) and fall, instead of
-LIGGGHTS's ``insert/pack`` waves. During the discharge, grains below the deletion level are removed after
-each recycling chunk and, with ``recycling``, re-inserted at rest at random free places of the
-recycling layer, as the deck does.
+level, a counting plane COUNT_DEPTH d below the floor. Only the filling differs: the N grains
+are poured at once from random non-overlapping places of the whole box (random sequential
+insertion, deterministic for the scene's seed; a jittered lattice when the box is too full for
+that) and fall, instead of LIGGGHTS's ``insert/pack`` waves. During the discharge, grains below
+the deletion level are removed after each recycling chunk and, with ``recycling``, re-inserted
+at rest at random free places of the recycling layer, as the deck does. With
+``numerics.target_precision`` the discharge stops after the first chunk at which the shared rule
+(:func:`orchestrator.analysis.precision.stop_discharge`) says Q is known well enough.
 """
 
 from __future__ import annotations
@@ -24,8 +26,9 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.analysis.silo import PACKING_SLAB, discharge_metrics, orifice_bounds, silo_probe
-from orchestrator.analysis.silo_levels import (DEFAULT_SNAPSHOTS, FILL_PACKING, FLOW_SAMPLES, SiloLevels,
-                                               expected_grain_count, recycle_chunk_steps, silo_levels)
+from orchestrator.analysis.precision import EarlyStop, stop_discharge
+from orchestrator.analysis.silo_levels import (DEFAULT_SNAPSHOTS, FILL_PACKING, SiloLevels, expected_grain_count,
+                                               flow_every, recycle_chunk_steps, silo_levels)
 from orchestrator.analysis.silo_snapshots import SiloSnapshotSeries
 from orchestrator.engines.base import ProgressCallback, RunOptions
 from orchestrator.engines.native import kernels
@@ -324,7 +327,7 @@ def silo_schedule(scene: Scene, system: DemSystem) -> SiloSchedule:
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
     return SiloSchedule(settle_steps=max(1, round((fall + scene.numerics.settle_time) / dt)),
                         chunk_steps=chunk_steps, n_chunks=n_chunks,
-                        flow_every=max(1, n_chunks * chunk_steps // FLOW_SAMPLES),
+                        flow_every=flow_every(n_chunks * chunk_steps, chunk_steps, scene.numerics.target_precision),
                         dump_every=max(1, round(interval / dt)))
 
 
@@ -356,23 +359,32 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
     rows: list[np.ndarray] = []
     owed = 0
     t_open = math.nan
+    target = scene.numerics.target_precision
+    decision: Optional[tuple[float, float]] = None  # (t after the opening, relative CI) of an early stop
     try:
         for _ in range(0, plan.settle_steps, plan.chunk_steps):  # in chunks: progress and the time limit
             _advance(system, min(plan.chunk_steps, plan.settle_steps - clock.steps), clock)
         system.lid_closed = False
         system.rebuild()  # forces without the lid, as LIGGGHTS's setup of the next run
-        t_open, opened_step = system.time, system.steps
+        t_open, opened_step, opened_wall = system.time, system.steps, clock.seconds
         log.append(f"opened at t = {t_open:.6g} s")
         for _ in range(plan.n_chunks):
             owed = recycle(system, scene, levels, rng, owed)
             done = 0
             while done < plan.chunk_steps:  # up to the chunk's end or the next snapshot
                 since_dump = (system.steps - opened_step) % plan.dump_every
-                steps = min(plan.chunk_steps - done, plan.dump_every - since_dump if series else plan.chunk_steps)
+                to_dump = plan.dump_every - since_dump if series is not None else plan.chunk_steps
+                steps = min(plan.chunk_steps - done, to_dump)
                 rows.append(_advance(system, steps, clock, plan.flow_every))
                 done += steps
                 if series is not None and (system.steps - opened_step) % plan.dump_every == 0:
                     _take_snapshot(scene, system, series, vtk_dir)
+            if target is not None:  # between two chunks, as the LIGGGHTS deck reads its stop file
+                decision = _precision_reached(rows, t_open, target)
+                if decision is not None:
+                    log.append(f"Q known to ±{decision[1]:.3g} at t = {decision[0]:.4g} s after the opening: stop")
+                    break
+        discharge_wall = clock.seconds - opened_wall
     except SolverError as exc:
         log.append(str(exc))
         raise
@@ -392,7 +404,22 @@ def run_silo(scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, 
     }
     metrics.update(discharge_metrics(scene, run, flow if scene.wants(Output.FLOW_RATE) else None, series,
                                      t_open, FILL_PACKING))
+    if target is not None:
+        decided_at, relative = decision if decision is not None else (None, None)
+        simulated = system.time - t_open
+        metrics.update(EarlyStop(target, scene.numerics.duration, simulated, discharge_wall, decided_at,
+                                 relative).metrics())
     return metrics
+
+
+def _precision_reached(rows: list[np.ndarray], t_open: float, target: float) -> Optional[tuple[float, float]]:
+    """(time after the opening [s], relative 95 % half-width of Q) if the flow record so far meets
+    the target precision (the shared :func:`stop_discharge` rule), else None."""
+    data = np.vstack(rows)
+    precision = stop_discharge(data[:, 0] - t_open, data[:, 1], target)
+    if precision is None:
+        return None
+    return float(data[-1, 0] - t_open), float(precision.rate.relative_ci95)
 
 
 def _flow_table(rows: list[np.ndarray], t_open: float) -> pd.DataFrame:

@@ -72,6 +72,14 @@ def _stiffness(pp, row, deltan, meff, reff):
 
 
 @njit(cache=True)
+def _accumulate(target, i, a, b, c):
+    """target[i] += (a, b, c)."""
+    target[i, 0] += a
+    target[i, 1] += b
+    target[i, 2] += c
+
+
+@njit(cache=True)
 def _rolling_torque(mu_roll, kn, deltan, reff, w1, w2, w3, nx, ny, nz):
     """LIGGGHTS's ``rolling_friction cdt`` torque on grain i (to subtract; j gets it added):
     µ_r k_n δ R* along the relative spin ω_i - ω_j (ω_i at a wall), its part along n removed
@@ -237,27 +245,15 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
                     c1 = ny * t3 - nz * t2
                     c2 = nz * t1 - nx * t3
                     c3 = nx * t2 - ny * t1
-                    tq[i, 0] -= cri * c1
-                    tq[i, 1] -= cri * c2
-                    tq[i, 2] -= cri * c3
-                    tq[j, 0] -= crj * c1
-                    tq[j, 1] -= crj * c2
-                    tq[j, 2] -= crj * c3
+                    _accumulate(tq, i, -cri * c1, -cri * c2, -cri * c3)
+                    _accumulate(tq, j, -crj * c1, -crj * c2, -crj * c3)
             if rotation and mu_roll > 0.0:
                 r1, r2, r3 = _rolling_torque(mu_roll, kn, deltan, reff, w[i, 0] - w[j, 0], w[i, 1] - w[j, 1],
                                              w[i, 2] - w[j, 2], nx, ny, nz)
-                tq[i, 0] -= r1
-                tq[i, 1] -= r2
-                tq[i, 2] -= r3
-                tq[j, 0] += r1
-                tq[j, 1] += r2
-                tq[j, 2] += r3
-            f[i, 0] += f1
-            f[i, 1] += f2
-            f[i, 2] += f3
-            f[j, 0] -= f1
-            f[j, 1] -= f2
-            f[j, 2] -= f3
+                _accumulate(tq, i, -r1, -r2, -r3)
+                _accumulate(tq, j, r1, r2, r3)
+            _accumulate(f, i, f1, f2, f3)
+            _accumulate(f, j, -f1, -f2, -f3)
     mu, mu_roll = pp[1, MU], pp[1, MU_ROLL]
     for i in range(n):
         if not alive[i]:
@@ -306,17 +302,12 @@ def compute_forces(x, v, w, rad, mass, alive, f, tq, start, nbr, shear, wall_sta
                 f2 += t2
                 f3 += t3
                 if rotation:
-                    tq[i, 0] -= cri * (ny * t3 - nz * t2)
-                    tq[i, 1] -= cri * (nz * t1 - nx * t3)
-                    tq[i, 2] -= cri * (nx * t2 - ny * t1)
+                    c1, c2, c3 = ny * t3 - nz * t2, nz * t1 - nx * t3, nx * t2 - ny * t1
+                    _accumulate(tq, i, -cri * c1, -cri * c2, -cri * c3)
             if rotation and mu_roll > 0.0:
                 r1, r2, r3 = _rolling_torque(mu_roll, kn, deltan, ri, w[i, 0], w[i, 1], w[i, 2], nx, ny, nz)
-                tq[i, 0] -= r1
-                tq[i, 1] -= r2
-                tq[i, 2] -= r3
-            f[i, 0] += f1
-            f[i, 1] += f2
-            f[i, 2] += f3
+                _accumulate(tq, i, -r1, -r2, -r3)
+            _accumulate(f, i, f1, f2, f3)
     return worst
 
 

@@ -145,3 +145,14 @@ def test_target_precision_stops_the_discharge_once_q_is_known(tmp_path):
     assert m["discharge_simulated_s"] < 0.5 and m["discharge_time_saved_s"] > 0
     assert m["stop_decision_relative_ci95"] <= 0.25
     assert m["flow_rate_relative_ci95"] <= 0.25 * 1.1  # the final estimate, a few samples later
+
+
+def test_quasi_2d_slot_silo_periodic_in_y_discharges(tmp_path):
+    """periodic_y with an orifice across the whole depth (a slot): only the two x edges are rims,
+    and the discharge runs end to end with N kept."""
+    silo = scene("silo_small_native", *TINY, "geometry.periodic_y=true", "geometry.orifice_y=4e-3",
+                 "numerics.duration=0.03")
+    _, levels, _ = silo_system(silo)
+    assert [w.kind for w in silo_walls(silo.geometry, levels)].count(kernels.RIM) == 2
+    m = execute(silo, tmp_path).metrics
+    assert m["flow_rate_grains_per_s"] > 0 and m["n_grains_min"] == m["n_grains_max"] == 300

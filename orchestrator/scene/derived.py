@@ -7,8 +7,8 @@ t_c, e_n, k_n, γ_n for the DEM, §2.4). Engines and reports take them from here
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Optional
 
 from orchestrator.scene.effects import Effect
 from orchestrator.scene.model import ChannelGeometry, CollisionGeometry, Scene, SiloGeometry
@@ -41,7 +41,35 @@ def mu_i_rheology(scene: Scene) -> MuIRheology:
     return MuIRheology(mu_s=r.mu_s, mu_2=r.mu_2, I0=r.I0)
 
 
-def channel_groups(scene: Scene) -> dict[str, float]:
+@dataclass(frozen=True)
+class ChannelGroups:
+    """The dimensionless groups of a channel scene (thesis §5.3.1, §5.4.1).
+
+    Attributes
+    ----------
+    lam : float
+        Λ = H/d.
+    phi : float
+        φ = ρ/ρ_s, the bulk over the solid density.
+    eps, alpha : float or None
+        Couette: ε = φ ρ_s g d / P0 (0 without gravity) and α = U0 / sqrt(P0/ρ_s).
+    beta : float or None
+        Poiseuille: β = sqrt(-K H / P0).
+    """
+
+    lam: float
+    phi: float
+    eps: Optional[float] = None
+    alpha: Optional[float] = None
+    beta: Optional[float] = None
+
+    def to_dict(self) -> dict[str, float]:
+        """The groups a flow has, under their metric names (``lambda``, ``phi``, ``eps``, ...)."""
+        names = {"lam": "lambda", "phi": "phi", "eps": "eps", "alpha": "alpha", "beta": "beta"}
+        return {names[f.name]: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+
+
+def channel_groups(scene: Scene) -> ChannelGroups:
     """Λ, ε, α (Couette, §5.3.1) or Λ, β (Poiseuille, §5.4.1) of a channel scene.
 
     ε uses g only when the scene has gravity; the bulk density is φ ρs.
@@ -53,9 +81,9 @@ def channel_groups(scene: Scene) -> dict[str, float]:
 
     Returns
     -------
-    dict of str to float
-        ``lambda``, ``phi`` and ``eps``/``alpha`` (Couette) or ``beta`` (Poiseuille); the inlet
-        channel has ``lambda`` and ``phi`` only. All dimensionless.
+    ChannelGroups
+        ``eps``/``alpha`` set for Couette, ``beta`` for Poiseuille; the inlet channel has Λ and φ
+        only. All dimensionless.
 
     Raises
     ------
@@ -69,20 +97,19 @@ def channel_groups(scene: Scene) -> dict[str, float]:
     if geo.flow == "couette":
         g = scene.gravity if scene.has(Effect.GRAVITY) else 0.0
         groups = couette_groups(geo.height, d, geo.plate_velocity, geo.pressure, rho_s, phi, g)
-        return {"lambda": groups.lam, "eps": groups.eps, "alpha": groups.alpha, "phi": phi}
+        return ChannelGroups(groups.lam, phi, eps=groups.eps, alpha=groups.alpha)
     if geo.flow == "poiseuille":
         pgroups = poiseuille_groups(geo.height, d, geo.pressure_gradient, geo.pressure, phi)
-        return {"lambda": pgroups.lam, "beta": pgroups.beta, "phi": phi}
-    return {"lambda": geo.height / d, "phi": phi}
+        return ChannelGroups(pgroups.lam, phi, beta=pgroups.beta)
+    return ChannelGroups(geo.height / d, phi)
 
 
 def semi_analytic_reference(scene: Scene) -> ChannelReference:
     """The semi-analytic solution(s) of a Couette or Poiseuille channel scene (§5.3, §5.4), from its
     groups and µ(I) parameters; raises :class:`~orchestrator.theory.DomainError` outside their domain."""
     groups = channel_groups(scene)
-    return channel_reference(scene.geometry.flow, groups["lambda"], eps=groups.get("eps", 0.0),
-                             alpha=groups.get("alpha"), beta=groups.get("beta"),
-                             rheology=mu_i_rheology(scene))
+    return channel_reference(scene.geometry.flow, groups.lam, eps=groups.eps or 0.0, alpha=groups.alpha,
+                             beta=groups.beta, rheology=mu_i_rheology(scene))
 
 
 # --------------------------------------------------------------------------- DEM contacts
@@ -216,8 +243,8 @@ def derived_summary(scene: Scene) -> dict[str, Any]:
     Returns
     -------
     dict
-        :func:`channel_groups` for channels, :meth:`DemContact.to_dict` otherwise.
+        :meth:`ChannelGroups.to_dict` for channels, :meth:`DemContact.to_dict` otherwise.
     """
     if isinstance(scene.geometry, ChannelGeometry):
-        return channel_groups(scene)
+        return channel_groups(scene).to_dict()
     return dem_contact(scene).to_dict()

@@ -62,16 +62,16 @@ def test_reference_scenes_derive_the_thesis_groups(path):
     mat, geo = scene.material, scene.geometry
     if geo.kind == "channel":
         groups = channel_groups(scene)
-        assert groups["lambda"] == pytest.approx(geo.height / mat.diameter, rel=1e-14)
+        assert groups.lam == pytest.approx(geo.height / mat.diameter, rel=1e-14)
         if geo.flow == "poiseuille":  # β = sqrt(|K| H / P0) (thesis §5.4.1)
-            assert groups["beta"] == pytest.approx(
+            assert groups.beta == pytest.approx(
                 math.sqrt(-geo.pressure_gradient * geo.height / geo.pressure), rel=1e-14
             )
         if geo.flow == "couette":  # ε = ρ g d / P0 with gravity, α = U0 / sqrt(P0/ρs) (§5.3.1)
             rho = scene.rheology.packing_fraction * mat.density
             g = scene.gravity if scene.has("gravity") else 0.0
-            assert groups["eps"] == pytest.approx(rho * g * mat.diameter / geo.pressure, rel=1e-14)
-            assert groups["alpha"] == pytest.approx(
+            assert groups.eps == pytest.approx(rho * g * mat.diameter / geo.pressure, rel=1e-14)
+            assert groups.alpha == pytest.approx(
                 geo.plate_velocity / math.sqrt(geo.pressure / mat.density), rel=1e-14
             )
         return

@@ -53,7 +53,7 @@ class AnalyticEngine:
     def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:
         reference = self._reference(scene)
         y = np.linspace(0.0, 1.0, PROFILE_POINTS)
-        metrics: dict[str, Any] = {**channel_groups(scene), "flow": scene.geometry.flow,
+        metrics: dict[str, Any] = {**channel_groups(scene).to_dict(), "flow": scene.geometry.flow,
                                    **reference.metrics()}
         primary = reference.primary
         profile = pd.DataFrame({"y": y, "u": primary.velocity(y), "shear_rate": primary.shear_rate(y)})

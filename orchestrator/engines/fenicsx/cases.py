@@ -57,12 +57,12 @@ def channel_1d(scene: Scene) -> Channel1D:
     rheo = scene.rheology
     kind, target, start = regularisation_target(scene)
     if geo.flow == "couette":
-        drive, eps = groups["alpha"], groups["eps"]
+        drive, eps = groups.alpha, groups.eps
         if drive <= 0.0:
             raise InputError("geometry.plate_velocity = 0: nothing drives the Couette flow; "
                              "give U0 > 0 m/s")
     else:
-        drive, eps = groups["beta"], 0.0
+        drive, eps = groups.beta, 0.0
         beta_stop = math.sqrt(2.0 * rheo.mu_2)
         if drive >= beta_stop:
             raise InputError(
@@ -71,7 +71,7 @@ def channel_1d(scene: Scene) -> Channel1D:
     if num.element_degree < 2 and num.stress_divergence == "thesis":
         raise InputError("numerics.element_degree = 1 with stress_divergence = 'thesis': η∇²u "
                          "vanishes inside P1 cells; use element_degree >= 2")
-    lam = groups["lambda"]
+    lam = groups.lam
     return Channel1D(
         flow=geo.flow, lam=lam, eps=eps, drive=drive,
         closure=MuIClosure(rheo.mu_s, rheo.mu_2, rheo.I0, drive / lam, kind, target),

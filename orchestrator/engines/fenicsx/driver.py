@@ -81,7 +81,7 @@ def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     groups = channel_groups(scene)
     num = scene.numerics
     metrics: dict[str, Any] = {
-        **groups, "flow": case.flow, "engine": "fenicsx",
+        **groups.to_dict(), "flow": case.flow, "engine": "fenicsx",
         "formulation": "mixed" if case.mixed else "primal",
         "stress_divergence": num.stress_divergence,
         "regularisation": case.closure.kind, "delta": case.closure.delta,
@@ -147,7 +147,7 @@ def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any
     _require_finite("the outlet profile", result.u_outlet, result.u_probe)
     num = scene.numerics
     metrics: dict[str, Any] = {
-        **channel_groups(scene), "flow": "inlet", "engine": "fenicsx",
+        **channel_groups(scene).to_dict(), "flow": "inlet", "engine": "fenicsx",
         "rheology": scene.rheology.model, "stress_divergence": num.stress_divergence,
         "inertia": case.density > 0.0, "inertia_number": case.density,
         "cells_x": case.cells_x, "cells_y": case.cells_y, "element_degree": case.degree,

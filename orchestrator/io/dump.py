@@ -306,3 +306,30 @@ def write_pvd(path: str | Path, datasets: Sequence[tuple[float, str | Path]]) ->
     ElementTree.indent(root)
     text = '<?xml version="1.0"?>\n' + ElementTree.tostring(root, encoding="unicode") + "\n"
     return atomic_write_text(path, text)
+
+
+def write_step_series(folder: str | Path, time_step: float, stem: str = "grains") -> Optional[Path]:
+    """``<folder>/<stem>.pvd`` over the files ``<stem>_<step>.vtp`` there, at step × ``time_step``.
+
+    The DEM engines name each snapshot's file by its timestep (``grains_0000017500.vtp``); with a
+    constant time step that gives its physical time.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder of the ``.vtp`` files.
+    time_step : float
+        The run's time step [s].
+    stem : str
+        The files' name before ``_<step>``.
+
+    Returns
+    -------
+    Path or None
+        The collection file (:func:`write_pvd`), None when the folder holds no such file.
+    """
+    files = sorted((int(f.stem.rsplit("_", 1)[1]), f.name) for f in Path(folder).glob(f"{stem}_*.vtp")
+                   if f.stem.rsplit("_", 1)[1].isdigit())
+    if not files:
+        return None
+    return write_pvd(Path(folder) / f"{stem}.pvd", [(step * time_step, name) for step, name in files])

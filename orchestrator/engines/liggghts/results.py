@@ -25,11 +25,12 @@ from orchestrator.analysis.collision import collision_metrics
 from orchestrator.analysis.janssen import load_balance, solid_volume, wall_stress_profile
 from orchestrator.analysis.silo import discharge_metrics, silo_probe
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
-from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOOR_FORCE_COLUMN, JANSSEN_FILE, Deck,
+from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOW_FILE, FLOOR_FORCE_COLUMN, JANSSEN_FILE, Deck,
                                               SiloPlan, wall_force_columns)
+from orchestrator.engines.liggghts.early_stop import PrecisionWatch
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
-from orchestrator.io.dump import iter_dump, snapshot_to_vtk, write_pvd
+from orchestrator.io.dump import iter_dump, snapshot_to_vtk, write_step_series
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.theory.silo import equivalent_radius, fit_janssen_wall_stress, janssen_coefficients
@@ -56,11 +57,13 @@ def _marker(pattern: re.Pattern[str], screen: str, what: str) -> str:
 
 
 def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcome,
-                 series: Optional[SiloSnapshotSeries] = None) -> dict[str, Any]:
+                 series: Optional[SiloSnapshotSeries] = None,
+                 watch: Optional[PrecisionWatch] = None) -> dict[str, Any]:
     """Discharge rate, steady window, N range, orifice packing, v_z profiles and b(z).
 
     ``series`` is the dump already reduced while LIGGGHTS ran (see :func:`reduce_dump`); without
-    it the dump is read now.
+    it the dump is read now. ``watch`` followed a discharge with a target precision: how it
+    ended is added (:class:`~orchestrator.analysis.precision.EarlyStop`).
     """
     geo = scene.geometry
     assert isinstance(geo, SiloGeometry)
@@ -88,6 +91,8 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
     else:
         series = None
     metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
+    if watch is not None and flow is not None:
+        metrics.update(watch.outcome(float(flow["t"].iloc[-1])).metrics())
     return metrics
 
 
@@ -160,7 +165,7 @@ def outcome_steps(outcome: RunOutcome) -> int:
 def read_flow(run: RunDirectory, t_open: float) -> pd.DataFrame:
     """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt``: one time column,
     ``t``, the time since the opening at ``t_open`` [s] (kept in the metrics as ``open_time_s``)."""
-    data = np.loadtxt(run.work / "flow.txt", comments="#", ndmin=2)
+    data = np.loadtxt(run.work / FLOW_FILE, comments="#", ndmin=2)
     flow = pd.DataFrame(data, columns=["time", "count", "mass", "atoms", "inside"])
     flow.insert(0, "t", flow.pop("time") - t_open)
     return flow
@@ -183,16 +188,14 @@ def reduce_dump(scene: Scene, run: RunDirectory, plan: SiloPlan, writer_done: Op
     if vtk_dir:
         vtk_dir.mkdir(exist_ok=True)
     dt = plan.time_step
-    vtk_series: list[tuple[float, str]] = []
     for snap in iter_dump(run.work / DUMP_FILE, writer_done=writer_done):
         if cancelled is not None and cancelled.is_set():
             break
         if vtk_dir:
-            vtk = snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
-            vtk_series.append((snap.timestep * dt, vtk.name))
+            snapshot_to_vtk(snap, vtk_dir / f"grains_{snap.timestep:010d}.vtp")
         column = lambda name: snap.column(name) if name in snap.columns else None  # noqa: E731
         series.add(snap.timestep * dt, snap.column("x"), snap.column("y"), snap.column("z"),
                    column("vz"), column("radius"))
-    if vtk_dir and vtk_series:  # times since the start of the run [s]; the opening is open_time_s
-        write_pvd(vtk_dir / "grains.pvd", vtk_series)
+    if vtk_dir:  # ParaView's time series, times since the start of the run [s] (opening: open_time_s)
+        write_step_series(vtk_dir, dt)
     return series

@@ -133,12 +133,16 @@ COLLISION_STEP_FRACTIONS = (0.04, 0.02, 0.01)
 
 @pytest.fixture(scope="session")
 def collisions(tmp_path_factory) -> list[Path]:
-    """The LIGGGHTS binary collision at three time steps (seconds each): a DEM accuracy page."""
+    """The LIGGGHTS binary collision at three time steps (seconds each), a DEM accuracy page, and
+    the native engine on the last one's scene."""
     if shutil.which("liggghts") is None:
         pytest.skip("liggghts not installed")
     from orchestrator.execute import execute
     from orchestrator.scene import load_scene
 
     root = tmp_path_factory.mktemp("collisions")
-    return [execute(load_scene(SCENES / "collision_liggghts.toml", [f"numerics.time_step_fraction={f}"]), root).run_dir
+    runs = [execute(load_scene(SCENES / "collision_liggghts.toml", [f"numerics.time_step_fraction={f}"]), root).run_dir
             for f in COLLISION_STEP_FRACTIONS]
+    # the native DEM on the finest collision's very scene: an engine comparison
+    finest = [f"numerics.time_step_fraction={COLLISION_STEP_FRACTIONS[-1]}", "engine='native'"]
+    return runs + [execute(load_scene(SCENES / "collision_liggghts.toml", finest), root).run_dir]

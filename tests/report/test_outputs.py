@@ -96,22 +96,22 @@ def test_fem_fields_have_their_scales_beside_them(tmp_path):
     assert scales["stress_pa"] == geo.pressure
 
 
-def _real_runs(results, tmp_path_factory, silo_run) -> dict[str, dict]:
-    """metrics.json of real runs of every engine this machine has, across their geometries, by
-    run folder."""
+def _real_runs(results, tmp_path_factory, request) -> dict[str, dict]:
+    """metrics.json of real runs of every engine, across their geometries, by run folder (the
+    LIGGGHTS and native DEM runs only where LIGGGHTS is installed: their fixtures need it)."""
     root = tmp_path_factory.mktemp("units")
     runs = [results.fem[0], results.analytic_twin]
     runs.append(execute(load_scene(SCENES / "poiseuille_fenicsx.toml", ["numerics.cells=8"]), root).run_dir)
     runs.append(execute(load_scene(SCENES / "poiseuille_analytic.toml"), root).run_dir)
     if shutil.which("liggghts"):
-        runs.append(execute(load_scene(SCENES / "collision_liggghts.toml"), root).run_dir)
-        runs.append(silo_run[1].run_dir)
+        collisions = request.getfixturevalue("collisions")
+        runs += [request.getfixturevalue("silo_run")[1].run_dir, collisions[0], collisions[-1]]
     return {r.name: json.loads((r / "metrics.json").read_text()) for r in runs}
 
 
-def test_every_metric_of_a_real_run_has_a_unit(results, tmp_path_factory, silo_run):
-    runs = _real_runs(results, tmp_path_factory, silo_run)
-    assert len(runs) == (6 if shutil.which("liggghts") else 4)
+def test_every_metric_of_a_real_run_has_a_unit(results, tmp_path_factory, request):
+    runs = _real_runs(results, tmp_path_factory, request)
+    assert len(runs) == (7 if shutil.which("liggghts") else 4)
     missing = {name: [k for k in m if metric_unit(k) is None] for name, m in runs.items()}
     assert all(keys == [] for keys in missing.values()), missing
 

@@ -125,5 +125,7 @@ def test_liggghts_runs_report_with_their_own_figures_and_a_dem_accuracy_page(sil
     # the finest step is the reference: its own deviation is 0, the others' are measured against it
     assert "Accuracy against cost (DEM): collision_liggghts" in text
     assert "from the finest run (time_step_fraction=0.01)" in text
+    assert "Engines on the same scene: collision_liggghts" in text  # LIGGGHTS and the native DEM
+    assert "native − liggghts (relative)" in html.unescape(text)
     table = pd.read_csv(page.parent / "summary.csv")
     assert {"numerics.time_step_fraction", "restitution_measured [1]", "flow_rate_grains_per_s [grains/s]"} <= set(table.columns)

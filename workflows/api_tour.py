@@ -34,8 +34,9 @@ def main(argv: list[str] | None = None) -> int:
 
     # 1. A scene is a validated, immutable pydantic model; overrides are "dotted.field=TOML value".
     scene = load_scene(SCENES / "couette_analytic.toml", ["geometry.plate_velocity=0.05"])
+    groups = channel_groups(scene)  # the dimensionless groups of the thesis (§5.3.1)
     print(f"1. {scene.name}: engine {scene.engine}, U0 = {scene.geometry.plate_velocity} m/s, "
-          f"groups {channel_groups(scene)}")
+          f"Λ = {groups.lam:g}, ε = {groups.eps:.3g}, α = {groups.alpha:.3g}")
 
     # 2. execute() writes <root>/<name>-<hash>/ (scene, manifest, metrics, profile, figures) and
     #    returns its metrics; running the same scene again reuses the finished run (cached=True).

@@ -129,3 +129,21 @@ def test_liggghts_runs_report_with_their_own_figures_and_a_dem_accuracy_page(sil
     assert "native − liggghts (relative)" in html.unescape(text)
     table = pd.read_csv(page.parent / "summary.csv")
     assert {"numerics.time_step_fraction", "restitution_measured [1]", "flow_rate_grains_per_s [grains/s]"} <= set(table.columns)
+
+
+def test_a_failed_run_is_reported_with_its_error_and_left_out_of_the_comparisons(results, tmp_path, browser):
+    """A real DOLFINx failure (one Newton iteration allowed): status and error shown, no profile."""
+    from orchestrator.errors import SolverError
+    from orchestrator.execute import execute
+    from orchestrator.paths import SCENES
+    from orchestrator.scene import load_scene
+
+    scene = load_scene(SCENES / "couette_fenicsx.toml", ["numerics.newton_max_iterations=1", "numerics.cells=8"])
+    with pytest.raises(SolverError):
+        execute(scene, tmp_path / "results")
+    failed = next((tmp_path / "results").iterdir())
+    page = build_report([failed, *results.fem], tmp_path / "report")
+    text = page.read_text()
+    assert '<b class="status-failed">failed</b>' in text and "<pre>" in text
+    assert "4 runs (3 ok)" in text and "3 couette runs" in text  # the failed run is in no comparison
+    assert browser(page).broken == []

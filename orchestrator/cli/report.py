@@ -13,9 +13,11 @@ from orchestrator.cli.output import JsonOption, emit_json, reported_errors
 def report(
     paths: Optional[List[Path]] = typer.Argument(
         None, help="Run folders (results/<name>-<hash>) and study folders (results/studies/<name>-<hash>)."),
-    out: Path = typer.Option(Path("report"), "--out", "-o", help="Folder for index.html (an earlier report there is replaced)."),
+    out: Path = typer.Option(Path("report"), "--out", "-o",
+                             help="Folder for index.html (an earlier report there is replaced)."),
     where: Optional[str] = typer.Option(
-        None, "--where", help="Also report the runs of the catalogue matching this filter, e.g. \"engine = 'analytic'\"."),
+        None, "--where",
+        help="Also report the runs of the catalogue matching this filter, e.g. \"engine = 'analytic'\"."),
     root: Path = typer.Option(Path("results"), "--root", help="Results root the --where filter queries."),
     title: str = typer.Option("grainflow report", "--title", help="Title of the page."),
     as_json: bool = JsonOption,

@@ -35,7 +35,8 @@ from orchestrator.report.units import metric_unit, with_unit
 from orchestrator.scene import Scene, SiloGeometry
 from orchestrator.scene.derived import semi_analytic_reference
 from orchestrator.theory.errors import DomainError
-from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate, fit_beverloo, fit_linear, hydraulic_diameter
+from orchestrator.theory.silo import (BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate, fit_beverloo, fit_linear,
+                                      hydraulic_diameter)
 
 Q_KEY = "flow_rate_grains_per_s"
 PHI_KEY = "orifice_packing_fraction"
@@ -208,7 +209,8 @@ def channel_sections(records: list[RunRecord]) -> list[Section]:
     return sections
 
 
-def _profile_error(y: np.ndarray, u: np.ndarray, reference: Optional[tuple[np.ndarray, np.ndarray]]) -> Optional[float]:
+def _profile_error(y: np.ndarray, u: np.ndarray,
+                   reference: Optional[tuple[np.ndarray, np.ndarray]]) -> Optional[float]:
     if reference is None:
         return None
     return float(np.max(np.abs(u - np.interp(y, *reference))))
@@ -232,7 +234,8 @@ def engine_sections(records: list[RunRecord]) -> list[Section]:
                 row[f"{r.scene.engine} − {reference.scene.engine} (relative)"] = (
                     (r.number(key) - ref) / abs(ref) if ref else None)
             rows.append(row)
-        wall = {"metric": "wall_seconds [s]", **{f"{r.scene.engine} ({r.path.name[-6:]})": r.wall_seconds for r in runs}}
+        wall = {"metric": "wall_seconds [s]",
+                **{f"{r.scene.engine} ({r.path.name[-6:]})": r.wall_seconds for r in runs}}
         sections.append(Section(
             f"Engines on the same scene: {reference.scene.name}",
             f"{' and '.join(engines)} on scenes that differ only in their engine.",
@@ -267,8 +270,8 @@ def dem_cost_sections(records: list[RunRecord]) -> list[Section]:
             continue
         finest = min(runs, key=lambda r: (r.scene.numerics.time_step_fraction, -r.scene.numerics.duration))
         ref = finest.number(metric)
-        points = {distinguishing_label(r, runs, "numerics."): (r.wall_seconds, abs(r.number(metric) - ref) / abs(ref) if ref else math.nan)
-                  for r in runs}
+        points = {distinguishing_label(r, runs, "numerics."):
+                  (r.wall_seconds, abs(r.number(metric) - ref) / abs(ref) if ref else math.nan) for r in runs}
         sections.append(Section(
             f"Accuracy against cost (DEM): {runs[0].scene.name}",
             f"relative deviation of {metric} from the finest run ({distinguishing_label(finest, runs, 'numerics.')}) "

@@ -92,7 +92,8 @@ def flow_rate_against_packing(
         left.plot(*line, "k-", lw=1.0, label="linear fit")
         left.legend(frameon=False, fontsize=8)
     fig.colorbar(points, ax=left, label=parameter)
-    left.set(xlabel=r"packing fraction at the orifice $\phi$", ylabel="Q [grains/s]", title=f"Q against φ ({parameter})")
+    left.set(xlabel=r"packing fraction at the orifice $\phi$", ylabel="Q [grains/s]",
+             title=f"Q against φ ({parameter})")
     left.grid(alpha=0.3)
     order = np.argsort(values)
     right.plot(np.asarray(values)[order], q[order], "o-", label="Q")

@@ -72,7 +72,8 @@ def format_value(value: Any) -> str:
     return escape(value)
 
 
-def summary_html(columns: list[Column], rows: list[dict[str, Any]], records: list[RunRecord], page_folder: Path) -> str:
+def summary_html(columns: list[Column], rows: list[dict[str, Any]], records: list[RunRecord],
+                 page_folder: Path) -> str:
     """The summary table: the run column links to each run folder."""
     head = "".join(f'<th class="{c.group}">{escape(c.header)}</th>' for c in columns)
     body = []
@@ -108,7 +109,8 @@ def fits_html(fits: Iterable[FitQuality]) -> str:
                     f"<td>{escape(f.law)}</td><td>{params}</td><td>{chi2}</td>"
                     f"<td>{'' if f.n_points is None else f.n_points}</td><td>{flags}</td></tr>")
     return ('<table class="fits"><thead><tr><th>source</th><th>law</th><th>parameters ± 1σ</th>'
-            "<th>χ²_red</th><th>points</th><th>quality</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table>")
+            "<th>χ²_red</th><th>points</th><th>quality</th></tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table>")
 
 
 def section_html(section: Section) -> str:
@@ -155,7 +157,8 @@ def render_page(*, title: str, intro: str, summary: str, studies: list[str], com
                 fits: list[FitQuality], runs: list[str]) -> str:
     """The whole page from its rendered parts (HTML strings)."""
     flagged = sum(f.flagged for f in fits)
-    banner = (f'<p class="warning">⚠ {flagged} of {len(fits)} fits flagged: see <a href="#fits">fit quality</a>.</p>'
+    banner = (f'<p class="warning">⚠ {flagged} of {len(fits)} fits flagged: see '
+              '<a href="#fits">fit quality</a>.</p>'
               if flagged else "")
     return _PAGE.format(
         generator=GENERATOR, title=escape(title), intro=intro, banner=banner, summary=summary,

@@ -108,7 +108,8 @@ def summary_table(records: list[RunRecord]) -> pd.DataFrame:
     return pd.DataFrame([[row[c.key] for c in columns] for row in rows], columns=[c.header for c in columns])
 
 
-def shared_fields(records: list[RunRecord], keys: tuple[str, ...] = ("engine", "geometry.kind", "geometry.flow")) -> dict[str, Any]:
+def shared_fields(records: list[RunRecord],
+                  keys: tuple[str, ...] = ("engine", "geometry.kind", "geometry.flow")) -> dict[str, Any]:
     """Of ``keys``, those every run has with the same value (what the table leaves out)."""
     shared = {}
     for key in keys:

@@ -10,7 +10,7 @@ from scipy.stats import chi2
 
 from orchestrator.catalogue.row import flatten
 from orchestrator.paths import SCENES
-from orchestrator.report.compare import beverloo_sections
+from orchestrator.report.compare import beverloo_sections, packing_sections
 from orchestrator.report.fitcheck import beverloo_annulus_flag, chi2_flag, janssen_wall_fit, stderr_flags, study_fit
 from orchestrator.report.records import RunRecord, StudyRecord
 from orchestrator.scene import load_scene
@@ -148,3 +148,20 @@ def test_the_page_flags_a_bad_run_fit_at_the_top(silo_run, tmp_path):
     page = build_report([run], tmp_path / "report").read_text()
     assert "⚠ 1 of 1 fits flagged" in page and 'class="flagged"' in page
     assert "outside the data range" in page and "χ²_red = 88 (unweighted)" in page
+
+
+def test_friction_sweep_gives_q_against_phi_with_its_linear_fit():
+    """Runs differing only in µ, Q exactly linear in φ (as thesis Fig. 3.10 fits it): the section
+    appears, the fit recovers the line and passes; a run differing in more than µ is left out."""
+    records = silo_records([1000.0] * 4, [10.0] * 4, [2.5e-3] * 4)
+    phi = np.array([0.50, 0.53, 0.56, 0.59])
+    for r, mu, p in zip(records, (0.1, 0.3, 0.5, 0.7), phi):
+        r.fields["material.friction"] = mu
+        r.metrics.update(orifice_packing_fraction=float(p), flow_rate_grains_per_s=float(5000.0 * p - 1500.0))
+    stranger = silo_records([1000.0], [10.0], [3e-3])[0]
+    stranger.fields["material.friction"] = 0.9
+    section, = packing_sections(records + [stranger])
+    assert "4 silo runs differing only in material.friction" in section.text
+    fit, = section.fits
+    assert fit.params["slope"] == pytest.approx(5000.0, rel=1e-9) and fit.params["intercept"] == pytest.approx(-1500.0, rel=1e-9)
+    assert fit.flags == [] and len(section.figures) == 1

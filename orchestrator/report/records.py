@@ -16,6 +16,7 @@ from typing import Any, Iterable, Optional
 
 import pandas as pd
 
+from orchestrator.catalogue.index import run_folders
 from orchestrator.catalogue.row import flatten, is_run_folder
 from orchestrator.errors import InputError
 from orchestrator.scene import Scene, scene_from_dict
@@ -164,8 +165,8 @@ def collect(paths: Iterable[str | Path] = (), root: Optional[str | Path] = None,
     Parameters
     ----------
     paths : iterable of str or Path
-        Run folders and study folders. A folder that is neither but holds study folders (a results
-        root's ``studies/``) stands for its studies.
+        Run folders and study folders. A folder that is neither stands for the run folders and
+        study folders in it and in its ``studies/`` (a results root, or its ``studies/``).
     root : str or Path, optional
         A results root whose catalogue ``where`` queries (default ``results`` when ``where`` is given).
     where : str, optional
@@ -186,10 +187,16 @@ def collect(paths: Iterable[str | Path] = (), root: Optional[str | Path] = None,
         if (path / STUDY_FILE).is_file():
             studies.append(read_study(path))
             run_dirs += studies[-1].run_dirs
-        elif path.is_dir() and not is_run_folder(path) and any((p / STUDY_FILE).is_file() for p in path.iterdir()):
-            for folder in sorted(p for p in path.iterdir() if (p / STUDY_FILE).is_file()):
-                studies.append(read_study(folder))
-                run_dirs += studies[-1].run_dirs
+        elif path.is_dir() and not is_run_folder(path):
+            # a results root (its run folders and studies/) or a studies/ folder
+            run_dirs += run_folders(path)
+            for folder in [path, path / "studies"]:
+                for study in sorted(p for p in folder.glob("*") if (p / STUDY_FILE).is_file()):
+                    studies.append(read_study(study))
+                    run_dirs += studies[-1].run_dirs
+            if not run_dirs:
+                raise InputError(f"{path}: not a grainflow run directory, study folder or results root "
+                                 "(no scene.toml, manifest.json, study.json or run folders in it)")
         else:
             run_dirs.append(path)
     if where is not None:

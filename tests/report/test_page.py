@@ -107,6 +107,11 @@ def test_cli_reports_a_whole_results_root(results, tmp_path):
                     "--out", str(out), cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert len(pd.read_csv(out / "summary.csv")) == 24
+    # the root itself stands for the same: its run folders and its studies
+    res = grainflow("report", str(results.root), "--out", str(tmp_path / "root"), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert len(pd.read_csv(tmp_path / "root" / "summary.csv")) == 24
+    assert "plate_velocity_sweep" in (tmp_path / "root" / "index.html").read_text()
 
 
 def test_nothing_to_report_is_a_clear_error(results, tmp_path):

@@ -35,8 +35,8 @@ from orchestrator.report.units import metric_unit, with_unit
 from orchestrator.scene import Scene, SiloGeometry
 from orchestrator.scene.derived import semi_analytic_reference
 from orchestrator.theory.errors import DomainError
-from orchestrator.theory.silo import (BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate, fit_beverloo, fit_linear,
-                                      hydraulic_diameter)
+from orchestrator.theory.silo import (BEVERLOO_C, BEVERLOO_K, FitResult, beverloo_flow_rate, fit_beverloo,
+                                      fit_linear, hydraulic_diameter)
 
 Q_KEY = "flow_rate_grains_per_s"
 PHI_KEY = "orifice_packing_fraction"
@@ -102,7 +102,7 @@ def _intervals(runs: list[RunRecord]) -> Optional[np.ndarray]:
     return np.array(ci) if all(c is not None and c > 0 for c in ci) else None
 
 
-def _fit_quality(source: str, law: str, fit, units: dict[str, str], scale: Optional[float]) -> FitQuality:
+def _fit_quality(source: str, law: str, fit: FitResult, units: dict[str, str], scale: Optional[float]) -> FitQuality:
     quality = FitQuality(source, law, fit.params, fit.stderr, units, fit.chi2_reduced, fit.absolute_sigma,
                          fit.n_points)
     flag = chi2_flag(fit.chi2_reduced, fit.n_points, len(fit.names), fit.absolute_sigma, scale)

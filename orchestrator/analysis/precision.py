@@ -40,10 +40,6 @@ MIN_BATCHES = 10
 MAX_BATCHES = 30
 #: Confidence level of the reported interval.
 CONFIDENCE = 0.95
-#: A running discharge stops once its interval is within this fraction of the target: the samples
-#: that still arrive before it ends (the chunk in flight, the engine's polling lag) move the MSER
-#: window and the batch edges a little, and the interval the run reports must still meet the target.
-STOP_MARGIN = 0.9
 
 
 @dataclass(frozen=True)
@@ -230,8 +226,11 @@ def discharge_precision(t: ArrayLike, count: ArrayLike, target: float = math.inf
 
 
 def stop_discharge(t: ArrayLike, count: ArrayLike, target: float) -> Optional[DischargePrecision]:
-    """The precision of a running discharge if it may stop now (within STOP_MARGIN of ``target``),
-    else None. Every engine asks this between two chunks of a discharge with a target precision.
+    """The precision of a running discharge if it may stop now, else None.
+
+    Every engine asks this of its flow record between two chunks of a discharge with a target
+    precision, and analyses the record up to the first point where it said yes: the interval the
+    run reports is then the one that met the target.
 
     Parameters
     ----------
@@ -242,7 +241,7 @@ def stop_discharge(t: ArrayLike, count: ArrayLike, target: float) -> Optional[Di
     """
     if np.size(t) < 2 * MIN_BATCHES:
         return None
-    precision = discharge_precision(t, count, STOP_MARGIN * target)
+    precision = discharge_precision(t, count, target)
     return precision if precision.reached else None
 
 

@@ -203,7 +203,19 @@ def test_primes_from_matches_trial_division_and_fits_liggghts_integers():
     assert primes_from(15_485_860, 3) == [15_485_863, 15_485_867, 15_485_917]  # the millionth prime, then on
     top = primes_from(seed_start(2**31 - 1), 3 + RECYCLE_SEEDS)
     assert len(top) == 3 + RECYCLE_SEEDS and all(is_prime(p) for p in top[:5]) and top[-1] <= INT32_MAX
-    assert seed_start(12345) == 22345 and seed_start(2**31 - 1) < SEED_CEILING
+    assert seed_start(2**31 - 1) < SEED_CEILING
+
+
+def test_different_seeds_pour_with_different_primes():
+    """Seeds 0–7 all started at the prime 10 007 once, so their runs were the same run."""
+    from orchestrator.engines.liggghts.deck import RECYCLE_SEEDS, primes_from, seed_start
+
+    starts = [seed_start(s) for s in range(10_000)]
+    assert len(set(starts)) == len(starts)
+    sequences = [set(primes_from(seed_start(s), 3 + RECYCLE_SEEDS)) for s in range(20)]
+    assert all(not (a & b) for i, a in enumerate(sequences) for b in sequences[i + 1:])
+    decks = {build_deck(scene("silo_small", f"seed={s}")).files["seeds.txt"] for s in range(8)}
+    assert len(decks) == 8
 
 
 def test_deck_at_the_longest_duration_is_built_at_once_with_a_cycle_of_seeds():

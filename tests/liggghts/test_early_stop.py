@@ -57,8 +57,9 @@ def _write_flow(path, rows):
 @pytest.mark.parametrize("target, stops", [(0.05, True), (1e-3, False)])
 def test_the_watch_writes_the_stop_line_once_the_growing_record_meets_the_target(tmp_path, target, stops):
     """A flow record written in pieces while the watch follows it, as LIGGGHTS does: a steady
-    20 000 grains/s Poisson count, 1 ms samples: ±4.5 % (the target with its margin) needs
-    1.96² / (20 000 × 0.045²) ≈ 0.1 s of steady record, ±0.1 % hundreds of seconds."""
+    20 000 grains/s Poisson count, 1 ms samples: ±5 % needs 1.96² / (20 000 × 0.05²) ≈ 0.08 s
+    of steady record, ±0.1 % hundreds of seconds. The decision is the same however the writes
+    and the looks interleave."""
     import threading
     import time
 
@@ -90,6 +91,12 @@ def test_the_watch_writes_the_stop_line_once_the_growing_record_meets_the_target
     outcome = watch.outcome(simulated=float(t[-1] - t[0])).metrics()
     assert outcome["stopped_early"] is stops and (stop.exists() and stop.read_text() == STOP_FILE_STOP) is stops
     if stops:
-        assert outcome["stop_decision_relative_ci95"] <= 0.9 * target and outcome["stop_decision_time_s"] < 0.6
+        assert outcome["stop_decision_relative_ci95"] <= target and outcome["stop_decision_time_s"] < 0.6
+        # the same record read at once, checked stride by stride, gives the same decision
+        from orchestrator.analysis.precision import stop_discharge
+
+        first = next(n for n in range(early_stop.MIN_ROWS, t.size + 1, early_stop.CHECK_STRIDE)
+                     if stop_discharge(t[:n] - t[0], count[:n], target) is not None)
+        assert watch.decided_rows == first and watch.decided_at == pytest.approx(t[first - 1] - t[0])
     else:
         assert "ran out before Q was known" in outcome["stop_reason"] and outcome["stop_decision_time_s"] is None

@@ -48,6 +48,8 @@ INT32_MAX = 2**31 - 1
 #: The deck's prime seeds start below this, so that 3 + RECYCLE_SEEDS primes fit under INT32_MAX
 #: (prime gaps below 2^31 are under 300).
 SEED_CEILING = INT32_MAX - 10**6
+#: A prime, so that seed ↦ seed_start(seed) is one-to-one over the seeds (see seed_start).
+SEED_SPREAD = 1_000_003
 #: The flow record silo.in.j2 writes (fix print), one row a sample: time count mass atoms inside.
 FLOW_FILE = "flow.txt"
 #: The control file a discharge with a target precision reads after every chunk: grainflow writes
@@ -131,9 +133,15 @@ def _small_primes(limit: int) -> list[int]:
 
 
 def seed_start(seed: int) -> int:
-    """Where the deck's prime seeds start for the scene's ``seed``: 10000 + seed, wrapped so that
-    the largest of them still fits LIGGGHTS's 32-bit integers."""
-    return 10_000 + seed % (SEED_CEILING - 10_000)
+    """Where the deck's prime seeds start for the scene's ``seed``.
+
+    Consecutive seeds start SEED_SPREAD apart (modulo the range that keeps the largest prime within
+    LIGGGHTS's 32-bit integers): 10 000 + seed made seeds 0–7 share the first prime 10 007 and
+    every seed share the primes of its neighbours, so different seeds ran the same pour. With the
+    spread, the 3 + RECYCLE_SEEDS primes of a seed (about 22 000 integers) overlap no other seed's
+    for the first 10 000 seeds (the closest two starts are 65 599 apart).
+    """
+    return 10_007 + (seed * SEED_SPREAD) % (SEED_CEILING - 10_007)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,11 @@ LIGGGHTS runs, :class:`PrecisionWatch` follows ``flow.txt`` (LIGGGHTS's ``fix pr
 row), asks :func:`~orchestrator.analysis.precision.discharge_precision` every
 :data:`POLL_INTERVAL` seconds whether the target is met
 (:func:`~orchestrator.analysis.precision.stop_discharge`, the same estimate as the run's reported
-Q ± CI, with a margin for the samples that still arrive), and writes the control file when it is.
+Q ± CI), and writes the control file when it is. The decision is taken on whole strides of the
+record (:data:`CHECK_STRIDE`), not on whatever the watch found when it woke, and the analysis cuts
+the record where it was taken: the rows LIGGGHTS wrote while the stop reached it (up to a poll
+interval and a chunk) stay in ``work/flow.txt`` but are not analysed, so a scene gives the same
+Q every time it runs.
 """
 
 from __future__ import annotations
@@ -27,6 +31,10 @@ from orchestrator.io.atomic import atomic_write_text
 POLL_INTERVAL = 0.5
 #: Rows the flow record needs before the first look (the window needs 20 samples, MSER keeps half).
 MIN_ROWS = 40
+#: The stop is decided on the record's first n rows, n = MIN_ROWS, MIN_ROWS + CHECK_STRIDE, …,
+#: whenever the watch happens to look: the decision, and the record analysed (cut at it), are the
+#: same every time the scene runs, although LIGGGHTS stops a little later each time.
+CHECK_STRIDE = 5
 
 
 def read_flow_rows(path: Path) -> np.ndarray:
@@ -55,7 +63,9 @@ class PrecisionWatch:
         self.flow_file, self.stop_file = flow_file, stop_file
         self.target, self.planned = target, planned
         self.decided_at: Optional[float] = None
+        self.decided_rows: Optional[int] = None  # the record's rows the decision was made on
         self.relative_ci95: Optional[float] = None
+        self._next_check = MIN_ROWS
         # wall clock when the first flow row was seen (the opening, to within POLL_INTERVAL) and
         # when LIGGGHTS ended: the discharge's wall time
         self._opened_wall: Optional[float] = None
@@ -72,14 +82,16 @@ class PrecisionWatch:
         rows = read_flow_rows(self.flow_file)
         if rows.shape[0] and self._opened_wall is None:
             self._opened_wall = time.perf_counter()
-        if rows.shape[0] < MIN_ROWS:
-            return
-        t = rows[:, 0] - rows[0, 0]
-        precision = stop_discharge(t, rows[:, 1], self.target)
-        if precision is not None:
-            self.decided_at = float(t[-1])
-            self.relative_ci95 = precision.rate.relative_ci95
-            atomic_write_text(self.stop_file, STOP_FILE_STOP)
+        while self._next_check <= rows.shape[0]:
+            n = self._next_check
+            t = rows[:n, 0] - rows[0, 0]
+            precision = stop_discharge(t, rows[:n, 1], self.target)
+            if precision is not None:
+                self.decided_at, self.decided_rows = float(t[-1]), n
+                self.relative_ci95 = precision.rate.relative_ci95
+                atomic_write_text(self.stop_file, STOP_FILE_STOP)
+                return
+            self._next_check += CHECK_STRIDE
 
     def outcome(self, simulated: float) -> EarlyStop:
         """How the discharge ended, once :meth:`follow` has returned: ``simulated`` s after the

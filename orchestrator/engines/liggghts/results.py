@@ -90,9 +90,14 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
         series = series if series is not None else reduce_dump(scene, run, plan)
     else:
         series = None
-    metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
+    early_stop = None
     if watch is not None and flow is not None:
-        metrics.update(watch.outcome(float(flow["t"].iloc[-1])).metrics())
+        early_stop = watch.outcome(float(flow["t"].iloc[-1]))
+        if watch.decided_rows is not None:  # analyse the record the decision was taken on
+            flow = flow.iloc[:watch.decided_rows]
+    metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
+    if early_stop is not None:
+        metrics.update(early_stop.metrics())
     return metrics
 
 

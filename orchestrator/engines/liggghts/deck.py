@@ -21,7 +21,9 @@ import jinja2
 import numpy as np
 
 import orchestrator
-from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
+from orchestrator.analysis.silo import PACKING_SLAB, orifice_bounds
+from orchestrator.analysis.silo_levels import (  # noqa: F401  (FILL_PACKING: read by the engine and results)
+    DEFAULT_SNAPSHOTS, FILL_PACKING, flow_every, recycle_chunk_steps)
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.engines.liggghts import checkpoint
 from orchestrator.io.atomic import atomic_write_text
@@ -29,8 +31,6 @@ from orchestrator.paths import TEMPLATES
 from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
 from orchestrator.scene.derived import DemContact, dem_contact
 
-#: Packing fraction assumed to turn a fill height into a grain count (random loose–close packing).
-FILL_PACKING = 0.6
 #: Grains are poured in waves, each filling the free space of the fill region up to about this
 #: packing fraction (random sequential insertion jams near 0.38); the fill region reaches at most
 #: FILL_REGION_FACTOR × the expected fill height, and at most MAX_WAVES waves are poured.
@@ -39,11 +39,6 @@ FILL_REGION_FACTOR = 2.5
 MAX_WAVES = 20
 #: Neighbour skin [grain diameters].
 SKIN = 0.25
-#: Recycling step: at most this fraction of N leaves between two re-insertions (N within 1 %).
-RECYCLE_FRACTION = 2e-3
-#: ... and at most this long [s], so grains falling from the deletion level do not reach the catch plane.
-MAX_CHUNK_TIME = 2e-3
-MIN_CHUNK_STEPS = 50
 #: Recycled grains are inserted with the prime seeds of ``seeds.txt``, one per chunk; the file
 #: holds at most this many and the deck goes through it as many times as needed (see silo.in.j2).
 #: A seed's random positions meet a different packing each time: the grains it placed a cycle
@@ -54,9 +49,15 @@ INT32_MAX = 2**31 - 1
 #: The deck's prime seeds start below this, so that 3 + RECYCLE_SEEDS primes fit under INT32_MAX
 #: (prime gaps below 2^31 are under 300).
 SEED_CEILING = INT32_MAX - 10**6
-#: Samples of the cumulative count over the discharge, and default particle snapshots.
-FLOW_SAMPLES = 500
-DEFAULT_SNAPSHOTS = 100
+#: A prime, so that seed ↦ seed_start(seed) is one-to-one over the seeds (see seed_start).
+SEED_SPREAD = 1_000_003
+#: The flow record silo.in.j2 writes (fix print), one row a sample: time count mass atoms inside.
+FLOW_FILE = "flow.txt"
+#: The control file a discharge with a target precision reads after every chunk: grainflow writes
+#: STOP_FILE_STOP into it once Q is known well enough (the deck stays runnable by hand).
+STOP_FILE = "stop.in"
+STOP_FILE_IDLE = "# grainflow writes 'variable grainflow_stop equal 1' here to end the discharge\n"
+STOP_FILE_STOP = "variable grainflow_stop equal 1\n"
 #: The particle dump of a silo run, in its work folder.
 DUMP_FILE = "dump.grains"
 #: The wall forces of the settled column (output ``janssen_stress``), and how long they are sampled.
@@ -133,9 +134,15 @@ def _small_primes(limit: int) -> list[int]:
 
 
 def seed_start(seed: int) -> int:
-    """Where the deck's prime seeds start for the scene's ``seed``: 10000 + seed, wrapped so that
-    the largest of them still fits LIGGGHTS's 32-bit integers."""
-    return 10_000 + seed % (SEED_CEILING - 10_000)
+    """Where the deck's prime seeds start for the scene's ``seed``.
+
+    Consecutive seeds start SEED_SPREAD apart (modulo the range that keeps the largest prime within
+    LIGGGHTS's 32-bit integers): 10 000 + seed made seeds 0–7 share the first prime 10 007 and
+    every seed share the primes of its neighbours, so different seeds ran the same pour. With the
+    spread, the 3 + RECYCLE_SEEDS primes of a seed (about 22 000 integers) overlap no other seed's
+    for the first 10 000 seeds (the closest two starts are 65 599 apart).
+    """
+    return 10_007 + (seed * SEED_SPREAD) % (SEED_CEILING - 10_007)
 
 
 @dataclass(frozen=True)
@@ -177,6 +184,7 @@ class SiloPlan:
     side_walls: tuple[SideWall, ...]
     levels: geom.SiloLevels
     processors: tuple[int, int, int]
+    target_precision: Optional[float]  # relative 95 % half-width of Q that ends the discharge
 
     @property
     def simulated_time(self) -> float:
@@ -353,16 +361,6 @@ def janssen_columns(side_walls: Sequence[SideWall]) -> list[str]:
     return ["z", "radius", FLOOR_FORCE_COLUMN] + [c for wall in side_walls for c in wall_force_columns(wall)]
 
 
-def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
-    """Steps between two recycling operations: Beverloo's Q (literature C, k) × chunk ≤
-    RECYCLE_FRACTION × N, and chunk ≤ MAX_CHUNK_TIME."""
-    q_estimate = literature_flow_rate(scene, FILL_PACKING)
-    chunk_time = MAX_CHUNK_TIME
-    if q_estimate > 0:
-        chunk_time = min(chunk_time, RECYCLE_FRACTION * n_grains / q_estimate)
-    return max(MIN_CHUNK_STEPS, int(chunk_time / dt))
-
-
 def wave_steps(scene: Scene, levels: geom.SiloLevels, dt: float) -> int:
     """Steps between two pouring waves: the free-fall time from the top of the fill region to
     the expected free surface, so a wave has landed before the next one looks for free space."""
@@ -409,6 +407,9 @@ class SiloSettings(DeckSettings):
     flow_rate: bool
     flow_every: int
     recycling: bool
+    flow_file: str
+    stop_file: Optional[str]  # control file read after every chunk (a target precision); None: none
+    target_precision: Optional[float]
     dump: bool
     dump_columns: tuple[str, ...]
     dump_every: int
@@ -495,8 +496,11 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         discharge_steps=discharge_steps,
         thermo_every=chunk_steps,
         flow_rate=scene.wants(Output.FLOW_RATE),
-        flow_every=max(1, discharge_steps // FLOW_SAMPLES),
+        flow_every=flow_every(discharge_steps, chunk_steps, scene.numerics.target_precision),
         recycling=recycling,
+        flow_file=FLOW_FILE,
+        stop_file=STOP_FILE if scene.numerics.target_precision is not None else None,
+        target_precision=scene.numerics.target_precision,
         dump=bool(columns),
         dump_columns=columns,
         dump_every=max(1, round(interval / dt)),
@@ -542,6 +546,8 @@ def build_deck(scene: Scene, np_: int = 1, resume: Optional[checkpoint.ResumePoi
         files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
         if resume is not None and resume.seed_file == checkpoint.RESUME_SEEDS_FILE:  # the rest of the cycle
             files[checkpoint.RESUME_SEEDS_FILE] = "\n".join(str(p) for p in silo.recycle_seeds[resume.chunk - 1:]) + "\n"
+    if silo.stop_file:
+        files[silo.stop_file] = STOP_FILE_IDLE
     geo = silo.geo
     waves = expected_waves(silo.n_grains, silo.levels, geo.width_x * geo.width_y, scene.material.diameter)
     before_opening = waves * silo.wave_steps + silo.settle_steps  # an estimate: waves vary
@@ -559,5 +565,6 @@ def build_deck(scene: Scene, np_: int = 1, resume: Optional[checkpoint.ResumePoi
         side_walls=silo.side_walls,
         levels=silo.levels,
         processors=silo.processors,
+        target_precision=silo.target_precision,
     )
     return Deck(render("silo.in.j2", silo), plan, files)

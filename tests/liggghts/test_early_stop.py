@@ -17,7 +17,7 @@ TARGET = 0.08  # loose: the small silo reaches ±8 % in ~0.15 s of discharge
 
 def test_only_a_scene_with_a_target_reads_a_control_file():
     plain = build_deck(scene("silo_small"))
-    assert "include" not in plain.text and STOP_FILE not in plain.files
+    assert STOP_FILE not in plain.text and STOP_FILE not in plain.files  # (the checkpoint request is another include)
     deck = build_deck(scene("silo_small", f"numerics.target_precision={TARGET}"))
     assert f"include         {STOP_FILE}" in deck.text and "label           discharged" in deck.text
     assert deck.files[STOP_FILE].startswith("#")  # idle: the deck runs to its duration by hand

@@ -21,20 +21,22 @@ from .conftest import SCENES
 
 REPO = Path(__file__).resolve().parents[2]
 
-#: [s] the budget; the full run below (1000 implicit steps) takes about 20 s here, so the limit
-#: must cut it, and JIT compilation (counted in the budget) leaves steps to complete when cached
+#: [s] the budget; the full run below (5000 implicit steps) takes 20 to 60 s here depending on the
+#: load, so the limit must cut it, and JIT compilation (counted in the budget) leaves steps to
+#: complete when cached
 LIMIT = 4.0
+STEPS = 5000
 
 
 def test_serial_wall_time_limit_stops_the_time_loop_and_says_what_was_done(tmp_path) -> None:
     scene = load_scene(SCENES / "channel_newtonian_fenicsx.toml",
-                       ["numerics.duration=2000", f"numerics.wall_time_limit={LIMIT}"])
-    with pytest.raises(SolverError, match=r"wall_time_limit = 4 s reached after [\d.]+ s; completed: \d+ of 1000 time steps") as caught:
+                       [f"numerics.duration={2.0 * STEPS}", f"numerics.wall_time_limit={LIMIT}"])
+    with pytest.raises(SolverError, match=rf"wall_time_limit = 4 s reached after [\d.]+ s; completed: \d+ of {STEPS} time steps") as caught:
         execute(scene, tmp_path)
     elapsed = float(str(caught.value).split("reached after ")[1].split(" s;")[0])
     assert elapsed >= LIMIT  # the check stops at the first step boundary past the limit
     done = int(str(caught.value).split("completed: ")[1].split(" of")[0])
-    assert done < 1000
+    assert done < STEPS
     (folder,) = [p for p in tmp_path.iterdir() if p.is_dir()]
     manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["status"] == "failed" and "wall_time_limit" in manifest["error"]

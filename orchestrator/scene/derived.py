@@ -159,11 +159,13 @@ def characteristic_velocity(scene: Scene) -> float:
     raise TypeError(f"no DEM contact for a {geo.kind} geometry")
 
 
-def _pair(scene: Scene, reduced_mass: float, reduced_radius: float, velocity: float) -> PairContact:
+def _pair(scene: Scene, reduced_mass: float, reduced_radius: float, velocity: float, restitution: float,
+          youngs_modulus: float | None) -> PairContact:
+    """One pair type's contact: e_n = ``restitution``; for Hertz, E is the pair's equivalent modulus."""
     mat = scene.material
-    e = mat.restitution
+    e = restitution
     if mat.contact_model == "hertz":
-        t_c = hertz_collision_time(reduced_mass, reduced_radius, mat.youngs_modulus, mat.poisson_ratio, velocity)
+        t_c = hertz_collision_time(reduced_mass, reduced_radius, youngs_modulus, mat.poisson_ratio, velocity)
         return PairContact(reduced_mass, t_c, e)
     t_c = mat.contact_time or collision_time_from_stiffness(reduced_mass, e, mat.stiffness)
     kn, gamma_abs = normal_stiffness_damping(reduced_mass, e, t_c)
@@ -172,10 +174,34 @@ def _pair(scene: Scene, reduced_mass: float, reduced_radius: float, velocity: fl
                        mat.tangential_damping * gamma_n)
 
 
+def grain_wall_equivalent_modulus(scene: Scene) -> float | None:
+    """The one-material E giving the grain–wall Hertz contact its E* [Pa] (None for hooke).
+
+    With the grains' and the walls' ν equal, 1/E* = (1 − ν²)(1/E + 1/E_w) (Johnson 1985, §5.2), which is
+    the E* = E_eq / (2(1 − ν²)) of one material of modulus E_eq = 2 E E_w / (E + E_w), their harmonic mean.
+
+    Parameters
+    ----------
+    scene : Scene
+        A silo or collision scene.
+
+    Returns
+    -------
+    float or None
+        E_eq [Pa]; the grains' E when the walls have no modulus of their own.
+    """
+    mat = scene.material
+    if mat.contact_model != "hertz":
+        return None
+    grain, wall = mat.youngs_modulus, mat.grain_wall_youngs_modulus
+    return 2.0 * grain * wall / (grain + wall)
+
+
 def dem_contact(scene: Scene) -> DemContact:
     """Contact parameters of both pair types and the time step (thesis §2.4, eqs. 2.7–2.8).
 
-    One e_n for every contact. With ``contact_time`` both pairs get that t_c (so k_n,gw = 2 k_n,gg,
+    Grain–grain e_n = ``restitution``, grain–wall e_n = ``wall_restitution`` (default the same); for
+    Hertz the walls' E is ``wall_youngs_modulus`` (default the grains'). With ``contact_time`` both pairs get that t_c (so k_n,gw = 2 k_n,gg,
     since m_gw = m and m_gg = m/2); with ``stiffness`` both get that k_n (t_c differs by √2).
     dt = numerics.time_step if given, else time_step_fraction × the shorter t_c; either is checked
     against the Verlet limit when the scene is validated (docs/physics.md §1.4).
@@ -199,8 +225,8 @@ def dem_contact(scene: Scene) -> DemContact:
     m = particle_mass(mat.diameter, mat.density)
     radius = mat.diameter / 2.0
     velocity = characteristic_velocity(scene)
-    gg = _pair(scene, m / 2.0, radius / 2.0, velocity)
-    gw = _pair(scene, m, radius, velocity)
+    gg = _pair(scene, m / 2.0, radius / 2.0, velocity, mat.restitution, mat.youngs_modulus)
+    gw = _pair(scene, m, radius, velocity, mat.grain_wall_restitution, grain_wall_equivalent_modulus(scene))
     dt = scene.numerics.time_step or scene.numerics.time_step_fraction * min(gg.contact_time, gw.contact_time)
     return DemContact(m, gg, gw, dt, velocity)
 

@@ -152,6 +152,9 @@ class Material(_Strict):
     restitution: _bounded(0.01, 1.0) = Field(
         0.885, description="normal coefficient of restitution e_n (grain–grain)"
     )
+    wall_restitution: Optional[_bounded(0.01, 1.0)] = Field(
+        None, description="normal coefficient of restitution grain–wall e_n,w; default: restitution"
+    )
     contact_time: Optional[_bounded(1e-9, 1.0, unit="s")] = Field(
         None, description="binary grain–grain collision time t_c [s]; give this or stiffness"
     )
@@ -173,8 +176,20 @@ class Material(_Strict):
     youngs_modulus: Optional[_bounded(1e3, 1e13, unit="Pa")] = Field(
         None, description="Young's modulus E [Pa] (hertz only)"
     )
+    wall_youngs_modulus: Optional[_bounded(1e3, 1e13, unit="Pa")] = Field(
+        None, description="Young's modulus of the walls E_w [Pa] (hertz only); default: youngs_modulus"
+    )
     poisson_ratio: _bounded(0.0, 0.5, hi_open=True) = Field(0.3, description="Poisson ratio ν (hertz only)")
 
+    @property
+    def grain_wall_restitution(self) -> float:
+        """e_n of a grain on a wall: ``wall_restitution``, or the grain–grain ``restitution``."""
+        return self.restitution if self.wall_restitution is None else self.wall_restitution
+
+    @property
+    def grain_wall_youngs_modulus(self) -> Optional[float]:
+        """E of the walls [Pa]: ``wall_youngs_modulus``, or the grains' ``youngs_modulus``."""
+        return self.youngs_modulus if self.wall_youngs_modulus is None else self.wall_youngs_modulus
 
 
 class Rheology(_Strict):
@@ -439,6 +454,8 @@ def _cross_field_problems(scene: Scene) -> list[str]:
                 "material: give exactly one of contact_time (t_c, s) or stiffness (k_n, N/m) "
                 f"for the hooke law (got contact_time={mat.contact_time}, stiffness={mat.stiffness})"
             )
+        if mat.contact_model == "hooke" and mat.wall_youngs_modulus is not None:
+            problems.append("material.wall_youngs_modulus: used by contact_model = 'hertz' only; remove it")
         if mat.contact_model == "hertz":
             if mat.youngs_modulus is None:
                 problems.append("material.youngs_modulus: required by contact_model = 'hertz' (Pa)")

@@ -18,7 +18,7 @@ from orchestrator.engines.liggghts.deck import build_deck
 from orchestrator.engines.liggghts.engine import LiggghtsEngine
 from orchestrator.errors import InputError
 
-from .conftest import hertz_collision, scene
+from .conftest import scene
 
 GOLDEN = Path(__file__).parent / "golden"
 
@@ -162,12 +162,6 @@ def test_orifice_smaller_than_a_grain_is_refused_before_running():
 def test_box_too_small_for_the_grains_is_refused():
     with pytest.raises(InputError, match="geometry.n_grains: 9000 grains"):
         LiggghtsEngine().check(scene("silo_small", "geometry.n_grains=9000"))
-
-
-def test_hertz_needs_a_modulus_liggghts_accepts():
-    bad = hertz_collision(youngs_modulus=1e6)
-    with pytest.raises(InputError, match=r"material.youngs_modulus = 1e\+06 Pa"):
-        LiggghtsEngine().check(bad)
 
 
 def test_deck_plan_is_typed_and_matches_the_deck_text():

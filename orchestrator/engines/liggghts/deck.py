@@ -226,6 +226,12 @@ class ContactSettings:
     gravity: bool
     integrator: str
     skin: float  # m
+    soft_particles: bool  # a Hertz modulus below LIGGGHTS's SI floor
+    hard_particles: bool  # ... or above its SI ceiling
+
+
+#: Young's moduli LIGGGHTS 3.8.0 accepts in SI units without ``soft_particles`` / ``hard_particles``.
+LIGGGHTS_SOFT_BELOW, LIGGGHTS_HARD_ABOVE = 5e6, 1e9
 
 
 def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSettings:
@@ -234,6 +240,8 @@ def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSe
     friction = scene.has(Effect.FRICTION)
     wall_friction = scene.has(Effect.WALL_FRICTION)
     rolling = scene.has(Effect.ROLLING_FRICTION)
+    hertz = mat.contact_model == "hertz"
+    moduli = (mat.youngs_modulus, mat.grain_wall_youngs_modulus) if hertz else ()
 
     def model(tangential_history: bool) -> str:
         normal = "hertz" if mat.contact_model == "hertz" else "hooke/stiffness"
@@ -257,6 +265,8 @@ def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSe
         gravity=scene.has(Effect.GRAVITY),
         integrator="nve/sphere" if scene.has(Effect.ROTATION) else "nve",
         skin=SKIN * mat.diameter,
+        soft_particles=hertz and min(moduli) < LIGGGHTS_SOFT_BELOW,
+        hard_particles=hertz and max(moduli) > LIGGGHTS_HARD_ABOVE,
     )
 
 

@@ -28,8 +28,6 @@ from orchestrator.scene.derived import derived_summary
 #: the analysis stack, imported while LIGGGHTS runs (about 1 s of imports off the critical path)
 RESULTS_MODULE = "orchestrator.engines.liggghts.results"
 
-#: LIGGGHTS refuses softer Hertz materials (SI units; see gran_model_hertz).
-HERTZ_MIN_YOUNGS_MODULUS = 5e6
 #: Densest packing a pour can reach in the box (above it the grains do not fit).
 MAX_FILL_PACKING = 0.55
 
@@ -46,12 +44,6 @@ class LiggghtsEngine:
         geo = scene.geometry
         if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
             raise InputError(f"geometry.kind = '{geo.kind}': the liggghts engine runs silo and collision")
-        mat = scene.material
-        if mat.contact_model == "hertz" and mat.youngs_modulus < HERTZ_MIN_YOUNGS_MODULUS:
-            raise InputError(
-                f"material.youngs_modulus = {mat.youngs_modulus:g} Pa: LIGGGHTS hertz needs "
-                f"> {HERTZ_MIN_YOUNGS_MODULUS:g} Pa"
-            )
         if isinstance(geo, SiloGeometry):
             self._check_silo(scene, geo)
         limits.check_limits(scene)  # 32-bit step counts, neighbour bins

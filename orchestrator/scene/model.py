@@ -136,6 +136,12 @@ VERLET_STABILITY_FRACTION = 2.0 / math.pi
 MAX_SEED = 1_000_000_000
 
 
+#: A silo's narrower side may be a thin quasi-2-D cell down to this many grain diameters between its
+#: walls (or its periodic length); the wider side needs MIN_SILO_WIDTH diameters.
+THIN_CELL_MIN_DEPTH = 1.2
+MIN_SILO_WIDTH = 3.0
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
 
@@ -484,11 +490,7 @@ def _silo_problems(geo: SiloGeometry, d: float) -> list[str]:
                 f"geometry.orifice_{axis} = {opening:g} m: must be in ({d:g}, {width:g}] m "
                 f"(larger than a grain diameter, at most the silo width width_{axis})"
             )
-    if min(geo.width_x, geo.width_y) < 3 * d:
-        problems.append(
-            f"geometry.width_x/width_y = {geo.width_x:g}/{geo.width_y:g} m: must be at least "
-            f"3 grain diameters ({3 * d:g} m)"
-        )
+    problems += _cell_width_problems(geo, d)
     cx, cy = geo.center
     for axis, c, opening, width in (
         ("x", cx, geo.orifice_x, geo.width_x),
@@ -510,6 +512,25 @@ def _silo_problems(geo: SiloGeometry, d: float) -> list[str]:
         )
     if geo.height < 4 * d:
         problems.append(f"geometry.height = {geo.height:g} m: must be at least 4 d ({4 * d:g} m)")
+    return problems
+
+
+def _cell_width_problems(geo: SiloGeometry, d: float) -> list[str]:
+    """A box may be a thin quasi-2-D cell along one axis (≥ THIN_CELL_MIN_DEPTH d), never along both."""
+    (wide_axis, wide), (thin_axis, thin) = sorted((("x", geo.width_x), ("y", geo.width_y)), key=lambda a: -a[1])
+    problems: list[str] = []
+    if thin < THIN_CELL_MIN_DEPTH * d:
+        problems.append(
+            f"geometry.width_{thin_axis} = {thin:g} m: must be at least {THIN_CELL_MIN_DEPTH:g} grain diameters "
+            f"({THIN_CELL_MIN_DEPTH * d:g} m; a thin cell holds one layer of grains at least), i.e. in "
+            f"[{THIN_CELL_MIN_DEPTH * d:g}, {MAX_LENGTH:g}] m"
+        )
+    if wide < MIN_SILO_WIDTH * d:
+        problems.append(
+            f"geometry.width_{wide_axis} = {wide:g} m: must be at least {MIN_SILO_WIDTH:g} grain diameters "
+            f"({MIN_SILO_WIDTH * d:g} m), i.e. in [{MIN_SILO_WIDTH * d:g}, {MAX_LENGTH:g}] m, while "
+            f"geometry.width_{thin_axis} = {thin:g} m is the thinner side (only one side may be a thin cell)"
+        )
     return problems
 
 

@@ -460,9 +460,6 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     discharge_steps = n_chunks * chunk_steps
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
     x0, x1, y0, y1 = orifice_bounds(geo)
-    # lateral limits of insertion regions: grains entirely inside the walls (not needed if periodic)
-    xlo, xhi = (0.0, geo.width_x) if geo.periodic_x else (r, geo.width_x - r)
-    ylo, yhi = (0.0, geo.width_y) if geo.periodic_y else (r, geo.width_y - r)
     columns = tuple(dump_columns(scene))
     dump_region: Optional[tuple[float, ...]]
     if scene.wants(Output.PARTICLES_VTK):
@@ -485,7 +482,10 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         # the fill region counts grains by their centres: it must hold those resting on the
         # floor and walls (centre slightly closer than r), so it spans the whole box
         fill_box=(0.0, geo.width_x, 0.0, geo.width_y, 0.0, levels.fill_top),
-        recycle_box=(xlo, xhi, ylo, yhi, levels.recycle_bottom, levels.recycle_top),
+        # the whole width: `all_in yes` keeps inserted grains inside the walls, and count(all, recycle)
+        # must see the grains touching a wall (centre a little closer than r). A region narrowed by r
+        # on each side left LIGGGHTS no volume to insert into in a thin cell 1.2 d deep.
+        recycle_box=(0.0, geo.width_x, 0.0, geo.width_y, levels.recycle_bottom, levels.recycle_top),
         side_walls=side_walls,
         seeds=Seeds(*seeds[:3]),
         recycle_seeds=tuple(seeds[3:]),

@@ -353,6 +353,11 @@ class Numerics(_Strict):
     wall_time_limit: Optional[_bounded(1e-3, 1e7, unit="s")] = Field(
         None, description="stop the solver after this many wall-clock seconds (a failure)"
     )
+    # below 0.1 % a silo run needs ~10⁶ decorrelated grains: beyond any run this machine does
+    target_precision: Optional[_bounded(1e-3, 0.5)] = Field(
+        None, description="DEM silo: stop the discharge once Q is known to this relative 95 % "
+        "half-width (0.03: ±3 %); duration is then the upper bound"
+    )
 
 
 # --------------------------------------------------------------------------- scene
@@ -473,6 +478,8 @@ def _cross_field_problems(scene: Scene) -> list[str]:
                     )
     if isinstance(geo, SiloGeometry):
         problems += _silo_problems(geo, mat.diameter)
+    if scene.numerics.target_precision is not None:
+        problems += _precision_problems(scene)
     if isinstance(geo, ChannelGeometry):
         problems += _channel_problems(geo, scene)
     if scene.rheology.mu_2 <= scene.rheology.mu_s:
@@ -531,6 +538,21 @@ def _cell_width_problems(geo: SiloGeometry, d: float) -> list[str]:
             f"({MIN_SILO_WIDTH * d:g} m), i.e. in [{MIN_SILO_WIDTH * d:g}, {MAX_LENGTH:g}] m, while "
             f"geometry.width_{thin_axis} = {thin:g} m is the thinner side (only one side may be a thin cell)"
         )
+    return problems
+
+
+def _precision_problems(scene: Scene) -> list[str]:
+    """A target precision is the precision of a steady discharge rate: it needs one."""
+    target = f"numerics.target_precision = {scene.numerics.target_precision:g}"
+    if not isinstance(scene.geometry, SiloGeometry):
+        return [f"{target}: only silo discharges stop at a target precision "
+                f"(geometry.kind = '{scene.geometry.kind}')"]
+    problems = []
+    if not scene.wants(Output.FLOW_RATE):
+        problems.append(f"{target}: the precision is that of the flow rate; add 'flow_rate' to outputs")
+    if not scene.has(Effect.RECYCLING):
+        problems.append(f"{target}: without 'recycling' the silo empties and Q has no steady value "
+                        "to converge to; add 'recycling' to effects")
     return problems
 
 

@@ -78,10 +78,11 @@ def test_reference_scenes_derive_the_thesis_groups(path):
     contact = dem_contact(scene)
     m = mat.density * math.pi * mat.diameter**3 / 6
     assert contact.grain_mass == pytest.approx(m, rel=1e-14)
-    for pair, m_ij in ((contact.grain_grain, m / 2), (contact.grain_wall, m)):
+    for pair, m_ij, e_n in ((contact.grain_grain, m / 2, mat.restitution),
+                            (contact.grain_wall, m, mat.grain_wall_restitution)):
         # eqs. 2.7-2.8: the LIGGGHTS inputs give back the requested t_c and e_n
         assert pair.reduced_mass == pytest.approx(m_ij, rel=1e-14)
-        assert math.exp(-pair.gamma_n * pair.contact_time / 2) == pytest.approx(mat.restitution, rel=1e-12)
+        assert math.exp(-pair.gamma_n * pair.contact_time / 2) == pytest.approx(e_n, rel=1e-12)
         omega_d = math.sqrt(pair.kn / m_ij - pair.gamma_n**2 / 4)
         assert math.pi / omega_d == pytest.approx(pair.contact_time, rel=1e-12)
         assert pair.kt == pytest.approx(mat.stiffness_ratio * pair.kn, rel=1e-14)

@@ -28,7 +28,10 @@ for every engine:
   ``flow_rate_statistical_inefficiency``, ``flow_rate_ci_decorrelated`` (the CI is batch means
   sized by the correlation time, :mod:`.precision`), ``steady_window_s``, ``steady_window_criterion``,
   ``grains_discharged``, ``n_grains_min``, ``n_grains_max``, ``n_grains_in_silo_min``,
-  ``n_grains_in_silo_max``;
+  ``n_grains_in_silo_max``, and the stationarity and m(t) metrics of :mod:`.batch_discharge`
+  (``flow_rate_stationary``, ``flow_rate_drift_grains_per_s``, ``discharged_mass_slope_kg_per_s``,
+  ``time_to_empty_s``, ...); for a flow that drifts inside its window the steady-Q keys are
+  left out and ``flow_rate_warning`` says why;
 * :func:`particle_metrics` (scene, run, series, t_open, window): ``tables/orifice_packing.csv``,
   ``velocity_profiles.csv``, ``kinematic_b.csv`` and their figures; keys ``snapshots``,
   ``orifice_packing_fraction``, ``orifice_packing_sem``, ``orifice_packing_samples``,
@@ -49,6 +52,7 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.analysis import figures
+from orchestrator.analysis.batch_discharge import flowing_part, steadiness_metrics
 from orchestrator.analysis.precision import discharge_precision
 from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
@@ -181,6 +185,7 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
     if missing:
         raise ValueError(f"the flow table has no column {', '.join(missing)} (needs {', '.join(FLOW_COLUMNS)})")
     run.write_table("flow", flow)
+    whole, flow = flow, flowing_part(flow)  # an emptied silo's quiet end is no steady flow
     t, count = flow["t"].to_numpy(), flow["count"].to_numpy()
     precision = discharge_precision(t, count, target)
     window, rate = precision.window, precision.rate
@@ -217,6 +222,7 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
     }
     if math.isfinite(target):
         metrics.update(precision_target=target, precision_target_met=precision.reached)
+    metrics = steadiness_metrics(whole, (window.start, window.end), rate, sample_interval, metrics)
     return metrics, (window.start, window.end)
 
 

@@ -58,8 +58,8 @@ from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
 from orchestrator.io.rundir import RunDirectory
-from orchestrator.scene import Output, Scene, SiloGeometry
-from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate, hydraulic_diameter
+from orchestrator.scene import SILO_GEOMETRIES, AnySiloGeometry, CylinderSiloGeometry, Output, Scene
+from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate
 
 #: Columns every engine's flow table has (see the module docstring).
 FLOW_COLUMNS = ("t", "count", "mass", "atoms", "inside")
@@ -76,20 +76,21 @@ PACKING_SLAB = 1.0
 Window = tuple[float, float]
 
 
-def _silo(scene: Scene) -> SiloGeometry:
+def _silo(scene: Scene) -> AnySiloGeometry:
     geo = scene.geometry
-    if not isinstance(geo, SiloGeometry):
+    if not isinstance(geo, SILO_GEOMETRIES):
         raise TypeError(f"a silo analysis needs a silo scene, not geometry.kind = '{geo.kind}'")
     return geo
 
 
-def orifice_bounds(geo: SiloGeometry) -> tuple[float, float, float, float]:
-    """The orifice's footprint.
+def orifice_bounds(geo: AnySiloGeometry) -> tuple[float, float, float, float]:
+    """The orifice's footprint: the rectangle of a box or a wedge's slot, the square inscribed in a
+    circular orifice (the packing slab over it lies wholly above the opening).
 
     Parameters
     ----------
-    geo : SiloGeometry
-        The box silo.
+    geo : SiloGeometry, CylinderSiloGeometry or WedgeHopperGeometry
+        The silo.
 
     Returns
     -------
@@ -97,6 +98,9 @@ def orifice_bounds(geo: SiloGeometry) -> tuple[float, float, float, float]:
         (x0, x1, y0, y1) [m].
     """
     cx, cy = geo.center
+    if isinstance(geo, CylinderSiloGeometry):
+        half = geo.orifice_diameter / (2 * math.sqrt(2))
+        return (cx - half, cx + half, cy - half, cy + half)
     return (cx - geo.orifice_x / 2, cx + geo.orifice_x / 2, cy - geo.orifice_y / 2, cy + geo.orifice_y / 2)
 
 
@@ -303,10 +307,11 @@ def literature_flow_rate(scene: Scene, packing: float) -> float:
     Returns
     -------
     float
-        Q [grains/s] for the orifice's hydraulic diameter, with C = BEVERLOO_C, k = BEVERLOO_K.
+        Q [grains/s] for the orifice's ``beverloo_diameter`` (a rectangle's hydraulic diameter, a
+        circle's diameter), with C = BEVERLOO_C, k = BEVERLOO_K.
     """
     geo = _silo(scene)
-    return float(beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), scene.material.diameter,
+    return float(beverloo_flow_rate(geo.beverloo_diameter, scene.material.diameter,
                                     BEVERLOO_C, BEVERLOO_K, packing, g=scene.gravity))
 
 

@@ -18,7 +18,11 @@ from orchestrator.scene.model import (
     Regularisation,
     Rheology,
     Scene,
+    SILO_GEOMETRIES,
+    AnySiloGeometry,
+    CylinderSiloGeometry,
     SiloGeometry,
+    WedgeHopperGeometry,
 )
 
 __all__ = [
@@ -31,7 +35,11 @@ __all__ = [
     "Regularisation",
     "Rheology",
     "Scene",
+    "SILO_GEOMETRIES",
+    "AnySiloGeometry",
+    "CylinderSiloGeometry",
     "SiloGeometry",
+    "WedgeHopperGeometry",
     "apply_overrides",
     "load_scene",
     "run_directory_name",

@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from orchestrator.scene.effects import Effect
-from orchestrator.scene.model import ChannelGeometry, CollisionGeometry, Scene, SiloGeometry
+from orchestrator.scene.model import SILO_GEOMETRIES, ChannelGeometry, CollisionGeometry, Scene
 from orchestrator.theory.contact import (
     collision_time_from_stiffness,
     hertz_collision_time,
@@ -154,7 +154,7 @@ def characteristic_velocity(scene: Scene) -> float:
     geo = scene.geometry
     if isinstance(geo, CollisionGeometry):
         return geo.impact_velocity
-    if isinstance(geo, SiloGeometry):
+    if isinstance(geo, SILO_GEOMETRIES):
         return math.sqrt(2.0 * scene.gravity * geo.height)
     raise TypeError(f"no DEM contact for a {geo.kind} geometry")
 

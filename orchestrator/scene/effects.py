@@ -47,37 +47,42 @@ class OutputRule:
     why: str
 
 
+#: Every silo shape (geometry kinds with an orifice and a discharge).
+SILO_KINDS = frozenset({"silo", "silo_cylinder", "hopper_wedge"})
+
 OUTPUT_RULES: dict[Output, OutputRule] = {
     Output.FLOW_RATE: OutputRule(
-        frozenset({Effect.GRAVITY}), frozenset({"silo"}), "discharge is driven by gravity"
+        frozenset({Effect.GRAVITY}), SILO_KINDS, "discharge is driven by gravity"
     ),
-    Output.ORIFICE_PACKING: OutputRule(frozenset(), frozenset({"silo"}), ""),
+    Output.ORIFICE_PACKING: OutputRule(frozenset(), SILO_KINDS, ""),
+    # v_z(x) profiles across a plane through the orifice: a cylinder's would be v_z(r), not measured yet
     Output.VELOCITY_PROFILES: OutputRule(
-        frozenset({Effect.GRAVITY}), frozenset({"silo"}), "profiles are taken during discharge"
+        frozenset({Effect.GRAVITY}), frozenset({"silo", "hopper_wedge"}), "profiles are taken during discharge"
     ),
     Output.JANSSEN_STRESS: OutputRule(
         frozenset({Effect.GRAVITY, Effect.WALL_FRICTION}),
         frozenset({"silo"}),
         "Janssen's screening comes from wall friction carrying the weight",
     ),
-    Output.PARTICLES_VTK: OutputRule(frozenset(), frozenset({"silo", "collision"}), ""),
+    Output.PARTICLES_VTK: OutputRule(frozenset(), SILO_KINDS | {"collision"}, ""),
     Output.COLLISION: OutputRule(frozenset(), frozenset({"collision"}), ""),
     Output.PROFILE: OutputRule(frozenset(), frozenset({"channel"}), ""),
     Output.FIELDS: OutputRule(frozenset(), frozenset({"channel"}), ""),
 }
 
 #: Effects each geometry kind can use at all; others are refused rather than ignored.
+_SILO_EFFECTS = frozenset(
+    {
+        Effect.GRAVITY,
+        Effect.FRICTION,
+        Effect.WALL_FRICTION,
+        Effect.ROTATION,
+        Effect.ROLLING_FRICTION,
+        Effect.RECYCLING,
+    }
+)
 GEOMETRY_EFFECTS: dict[str, frozenset[Effect]] = {
-    "silo": frozenset(
-        {
-            Effect.GRAVITY,
-            Effect.FRICTION,
-            Effect.WALL_FRICTION,
-            Effect.ROTATION,
-            Effect.ROLLING_FRICTION,
-            Effect.RECYCLING,
-        }
-    ),
+    **{kind: _SILO_EFFECTS for kind in sorted(SILO_KINDS)},
     "collision": frozenset({Effect.GRAVITY, Effect.FRICTION, Effect.ROTATION}),
     "channel": frozenset(
         {Effect.GRAVITY, Effect.INERTIA, Effect.TRANSIENT, Effect.HYDROSTATIC_PRESSURE}

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from orchestrator.scene.derived import PairContact, dem_contact
-from orchestrator.scene.model import MAX_GRAINS, ChannelGeometry, Scene, SiloGeometry
+from orchestrator.scene.model import MAX_GRAINS, SILO_GEOMETRIES, AnySiloGeometry, ChannelGeometry, Scene
 
 #: Packing fraction that turns a fill height into an estimated grain count (random close packing).
 ESTIMATE_PACKING = 0.6
@@ -51,7 +51,7 @@ def feasibility_problems(scene: Scene) -> list[str]:
         problems = _fem_problems(scene, geo)
     else:
         problems = _stability_problems(scene)
-        if isinstance(geo, SiloGeometry) and not problems:
+        if isinstance(geo, SILO_GEOMETRIES) and not problems:
             problems = _silo_work_problems(scene, geo)
     # the sampling follows from the duration and the step: judged once those are acceptable
     return problems or _sampling_problems(scene)
@@ -119,13 +119,13 @@ def _stability_problems(scene: Scene) -> list[str]:
             f"must be in [0.0001, {fraction:.4g})"]
 
 
-def estimated_grain_count(geo: SiloGeometry, d: float) -> float:
+def estimated_grain_count(geo: AnySiloGeometry, d: float) -> float:
     """N of a silo scene: ``n_grains``, or the fill height filled at ESTIMATE_PACKING.
 
     Parameters
     ----------
-    geo : SiloGeometry
-        The silo (widths and fill height in m).
+    geo : SiloGeometry, CylinderSiloGeometry or WedgeHopperGeometry
+        The silo (its container's volume below the fill height, in m³).
     d : float
         Grain diameter [m].
 
@@ -136,10 +136,10 @@ def estimated_grain_count(geo: SiloGeometry, d: float) -> float:
     """
     if geo.n_grains is not None:
         return float(geo.n_grains)
-    return ESTIMATE_PACKING * geo.width_x * geo.width_y * geo.fill_height / (math.pi * d**3 / 6.0)
+    return ESTIMATE_PACKING * geo.volume_below(geo.fill_height) / (math.pi * d**3 / 6.0)
 
 
-def _silo_work_problems(scene: Scene, geo: SiloGeometry) -> list[str]:
+def _silo_work_problems(scene: Scene, geo: AnySiloGeometry) -> list[str]:
     d = scene.material.diameter
     problems: list[str] = []
     cells = geo.width_x * geo.width_y * geo.height / d**3

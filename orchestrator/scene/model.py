@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import Annotated, Any, ClassVar, Literal, Optional, Union
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from orchestrator.scene.effects import Effect, Output, rule_violations
+from orchestrator.theory.silo import hydraulic_diameter
 
 
 # --------------------------------------------------------------------------- bounded numbers
@@ -241,6 +242,168 @@ class SiloGeometry(_Strict):
             return self.orifice_center
         return (self.width_x / 2.0, self.width_y / 2.0)
 
+    #: The box has no hopper: its walls are vertical from the floor up.
+    hopper_top: ClassVar[float] = 0.0
+
+    @property
+    def cross_section(self) -> float:
+        """Horizontal section where the walls are vertical [m²]."""
+        return self.width_x * self.width_y
+
+    def volume_below(self, z: float) -> float:
+        """Volume of the container below height ``z`` above the orifice plane [m³]."""
+        return self.width_x * self.width_y * min(max(z, 0.0), self.height)
+
+    @property
+    def beverloo_diameter(self) -> float:
+        """D of Beverloo's law (3.16): the orifice's hydraulic diameter 2 L_tx L_ty / (L_tx + L_ty) [m]."""
+        return hydraulic_diameter(self.orifice_x, self.orifice_y)
+
+
+def _hopper_height(half_width: float, orifice_half_width: float, half_angle: Optional[float]) -> float:
+    """Height of a hopper wall inclined by ``half_angle`` [°] from the vertical, from the orifice's
+    edge up to the vertical wall (0 for a flat floor, ``half_angle`` None or 90)."""
+    if half_angle is None:
+        return 0.0
+    return (half_width - orifice_half_width) / math.tan(math.radians(half_angle))
+
+
+def height_of_volume(geo: Any, volume: float) -> float:
+    """The height below which ``geo``'s container holds ``volume`` [m³]: above the hopper the walls
+    are vertical (exact division by ``cross_section``), inside it a bisection on ``volume_below``."""
+    in_hopper = geo.volume_below(geo.hopper_top)
+    if volume >= in_hopper:
+        return geo.hopper_top + (volume - in_hopper) / geo.cross_section
+    lo, hi = 0.0, geo.hopper_top
+    for _ in range(60):  # 2^-60 of the hopper's height: double precision
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if geo.volume_below(mid) < volume else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+class CylinderSiloGeometry(_Strict):
+    """A cylindrical silo of diameter D_s with a circular orifice, on a flat floor or at the bottom of
+    a conical hopper of the given half-angle (from the vertical). z = 0 is the orifice plane; the
+    cylinder's axis is vertical through (D_s/2, D_s/2)."""
+
+    kind: Literal["silo_cylinder"] = "silo_cylinder"
+    diameter: Length = Field(description="cylinder diameter D_s [m]")
+    height: Length = Field(description="height of the top above the orifice plane [m]")
+    orifice_diameter: Length = Field(description="circular orifice diameter D_o [m] (Beverloo's D)")
+    hopper_half_angle: Optional[_bounded(0.0, 90.0, lo_open=True, hi_open=True, unit="°")] = Field(
+        None, description="half-angle of the conical hopper from the vertical [°]; none: a flat floor"
+    )
+    fill_height: Optional[Length] = Field(None, description="fill height H above the orifice [m]")
+    n_grains: Optional[bounded_integer(1, MAX_GRAINS)] = Field(
+        None, description="number of grains N (instead of fill_height)"
+    )
+
+    periodic_x: ClassVar[bool] = False
+    periodic_y: ClassVar[bool] = False
+
+    @property
+    def width_x(self) -> float:
+        """Bounding box along x [m]."""
+        return self.diameter
+
+    @property
+    def width_y(self) -> float:
+        """Bounding box along y [m]."""
+        return self.diameter
+
+    @property
+    def center(self) -> tuple[float, float]:
+        return (self.diameter / 2.0, self.diameter / 2.0)
+
+    @property
+    def orifice_x(self) -> float:
+        """The orifice's bounding width along x [m]."""
+        return self.orifice_diameter
+
+    @property
+    def orifice_y(self) -> float:
+        return self.orifice_diameter
+
+    @property
+    def cross_section(self) -> float:
+        """Horizontal section of the cylinder [m²]."""
+        return math.pi * self.diameter**2 / 4.0
+
+    @property
+    def hopper_top(self) -> float:
+        """Height where the cone meets the cylinder [m] (0: flat floor)."""
+        return _hopper_height(self.diameter / 2.0, self.orifice_diameter / 2.0, self.hopper_half_angle)
+
+    def volume_below(self, z: float) -> float:
+        """Volume of the container below height ``z`` [m³]: frustum, then cylinder."""
+        z = min(max(z, 0.0), self.height)
+        r0, r1, top = self.orifice_diameter / 2.0, self.diameter / 2.0, self.hopper_top
+        if z <= top:
+            rz = r0 + (r1 - r0) * z / top
+            return math.pi * z * (r0 * r0 + r0 * rz + rz * rz) / 3.0
+        cone = math.pi * top * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0
+        return cone + math.pi * r1 * r1 * (z - top)
+
+    @property
+    def beverloo_diameter(self) -> float:
+        """D of Beverloo's law: the orifice diameter [m]."""
+        return self.orifice_diameter
+
+
+class WedgeHopperGeometry(_Strict):
+    """A wedge (plane) hopper: two side walls inclined by the half-angle from the vertical meet a slot
+    orifice L_t wide that spans the whole depth L_y; above them the walls are vertical, L_x apart.
+    Front and back are walls (or periodic, ``periodic_y``)."""
+
+    kind: Literal["hopper_wedge"] = "hopper_wedge"
+    width_x: Length = Field(description="L_x, distance of the vertical walls above the hopper [m]")
+    width_y: Length = Field(description="L_y, depth of the wedge (the slot's length) [m]")
+    height: Length = Field(description="height of the top above the orifice plane [m]")
+    orifice_x: Length = Field(description="slot width L_t [m] (the slot spans the depth L_y)")
+    hopper_half_angle: _bounded(0.0, 90.0, lo_open=True, hi_open=True, unit="°") = Field(
+        description="inclination of the hopper walls from the vertical [°]"
+    )
+    fill_height: Optional[Length] = Field(None, description="fill height H above the orifice [m]")
+    n_grains: Optional[bounded_integer(1, MAX_GRAINS)] = Field(
+        None, description="number of grains N (instead of fill_height)"
+    )
+    periodic_y: Flag = Field(False, description="periodic along y (no front and back walls)")
+
+    periodic_x: ClassVar[bool] = False
+
+    @property
+    def orifice_y(self) -> float:
+        """The slot spans the depth [m]."""
+        return self.width_y
+
+    @property
+    def center(self) -> tuple[float, float]:
+        return (self.width_x / 2.0, self.width_y / 2.0)
+
+    @property
+    def cross_section(self) -> float:
+        """Horizontal section above the hopper [m²]."""
+        return self.width_x * self.width_y
+
+    @property
+    def hopper_top(self) -> float:
+        """Height where the inclined walls meet the vertical ones [m]."""
+        return _hopper_height(self.width_x / 2.0, self.orifice_x / 2.0, self.hopper_half_angle)
+
+    def volume_below(self, z: float) -> float:
+        """Volume of the container below height ``z`` [m³]: a trapezoidal prism, then a box."""
+        z = min(max(z, 0.0), self.height)
+        top = self.hopper_top
+        if z <= top:
+            width = self.orifice_x + (self.width_x - self.orifice_x) * z / top
+            return 0.5 * (self.orifice_x + width) * z * self.width_y
+        return (0.5 * (self.orifice_x + self.width_x) * top + self.width_x * (z - top)) * self.width_y
+
+    @property
+    def beverloo_diameter(self) -> float:
+        """D of Beverloo's law: the slot's hydraulic diameter 2 L_t L_y / (L_t + L_y) [m]."""
+        return hydraulic_diameter(self.orifice_x, self.width_y)
+
 
 class CollisionGeometry(_Strict):
     """A binary collision: two grains head-on, or one grain on a flat wall (§2.4)."""
@@ -276,8 +439,13 @@ class ChannelGeometry(_Strict):
 
 
 Geometry = Annotated[
-    Union[SiloGeometry, CollisionGeometry, ChannelGeometry], Field(discriminator="kind")
+    Union[SiloGeometry, CylinderSiloGeometry, WedgeHopperGeometry, CollisionGeometry, ChannelGeometry],
+    Field(discriminator="kind"),
 ]
+#: Every silo shape: they share width_x/width_y (bounding box), height, center, orifice_x/orifice_y
+#: (the orifice's bounding box), hopper_top, volume_below(z), beverloo_diameter, fill_height, n_grains.
+SILO_GEOMETRIES = (SiloGeometry, CylinderSiloGeometry, WedgeHopperGeometry)
+AnySiloGeometry = Union[SiloGeometry, CylinderSiloGeometry, WedgeHopperGeometry]
 
 
 # --------------------------------------------------------------------------- numerics
@@ -364,7 +532,8 @@ class Numerics(_Strict):
 EngineName = Literal["liggghts", "native", "fenicsx", "analytic"]
 
 ENGINE_GEOMETRIES: dict[str, frozenset[str]] = {
-    "liggghts": frozenset({"silo", "collision"}),
+    "liggghts": frozenset({"silo", "silo_cylinder", "hopper_wedge", "collision"}),
+    # the native DEM engine has plane walls only: the box silo, no meshes
     "native": frozenset({"silo", "collision"}),
     "fenicsx": frozenset({"channel"}),
     "analytic": frozenset({"channel"}),
@@ -459,7 +628,7 @@ def _cross_field_problems(scene: Scene) -> list[str]:
     problems += rule_violations(geo.kind, set(scene.effects), set(scene.outputs))
 
     mat = scene.material
-    if geo.kind in ("silo", "collision"):
+    if geo.kind in ("silo", "silo_cylinder", "hopper_wedge", "collision"):
         if mat.contact_model == "hooke" and (mat.contact_time is None) == (mat.stiffness is None):
             problems.append(
                 "material: give exactly one of contact_time (t_c, s) or stiffness (k_n, N/m) "
@@ -478,6 +647,8 @@ def _cross_field_problems(scene: Scene) -> list[str]:
                     )
     if isinstance(geo, SiloGeometry):
         problems += _silo_problems(geo, mat.diameter)
+    if isinstance(geo, (CylinderSiloGeometry, WedgeHopperGeometry)):
+        problems += _shape_problems(geo, mat.diameter)
     if scene.numerics.target_precision is not None:
         problems += _precision_problems(scene)
     if isinstance(geo, ChannelGeometry):
@@ -522,7 +693,48 @@ def _silo_problems(geo: SiloGeometry, d: float) -> list[str]:
     return problems
 
 
-def _cell_width_problems(geo: SiloGeometry, d: float) -> list[str]:
+def _shape_problems(geo: Union[CylinderSiloGeometry, WedgeHopperGeometry], d: float) -> list[str]:
+    """Orifice, walls and fill of a cylinder or wedge hopper, each naming its field and range."""
+    problems: list[str] = []
+    if isinstance(geo, CylinderSiloGeometry):
+        if not d < geo.orifice_diameter < geo.diameter:
+            problems.append(
+                f"geometry.orifice_diameter = {geo.orifice_diameter:g} m: must be in ({d:g}, {geo.diameter:g}) m "
+                "(larger than a grain diameter, smaller than the cylinder's diameter)"
+            )
+        if geo.diameter < MIN_SILO_WIDTH * d:
+            problems.append(f"geometry.diameter = {geo.diameter:g} m: must be at least {MIN_SILO_WIDTH:g} grain "
+                            f"diameters, i.e. in [{MIN_SILO_WIDTH * d:g}, {MAX_LENGTH:g}] m")
+        opening, across = geo.orifice_diameter, geo.diameter
+    else:
+        if not d < geo.orifice_x < geo.width_x:
+            problems.append(
+                f"geometry.orifice_x = {geo.orifice_x:g} m: must be in ({d:g}, {geo.width_x:g}) m "
+                "(larger than a grain diameter, narrower than the hopper's width width_x)"
+            )
+        problems += _cell_width_problems(geo, d)
+        opening, across = geo.orifice_x, geo.width_x
+    if problems or opening >= across:
+        return problems
+    if geo.hopper_top > geo.height - 4 * d:
+        angle = getattr(geo, "hopper_half_angle")
+        steepest = math.degrees(math.atan((across - opening) / 2.0 / (geo.height - 4 * d)))
+        problems.append(
+            f"geometry.hopper_half_angle = {angle:g}°: the hopper would be {geo.hopper_top:g} m high, leaving "
+            f"less than 4 d below geometry.height = {geo.height:g} m; must be in [{steepest:.4g}, 90)° "
+            "(or raise the height)"
+        )
+    if (geo.fill_height is None) == (geo.n_grains is None):
+        problems.append("geometry: give exactly one of fill_height (m) or n_grains")
+    if geo.fill_height is not None and not (2 * d <= geo.fill_height <= geo.height):
+        problems.append(
+            f"geometry.fill_height = {geo.fill_height:g} m: must be in [{2 * d:g}, {geo.height:g}] m "
+            "(at least two grains, at most the silo's height)"
+        )
+    return problems
+
+
+def _cell_width_problems(geo: Union[SiloGeometry, WedgeHopperGeometry], d: float) -> list[str]:
     """A box may be a thin quasi-2-D cell along one axis (≥ THIN_CELL_MIN_DEPTH d), never along both."""
     (wide_axis, wide), (thin_axis, thin) = sorted((("x", geo.width_x), ("y", geo.width_y)), key=lambda a: -a[1])
     problems: list[str] = []
@@ -585,9 +797,10 @@ def geometry_models() -> dict[str, type[BaseModel]]:
     Returns
     -------
     dict of str to type
-        ``silo``, ``collision``, ``channel``.
+        ``silo``, ``silo_cylinder``, ``hopper_wedge``, ``collision``, ``channel``.
     """
-    return {"silo": SiloGeometry, "collision": CollisionGeometry, "channel": ChannelGeometry}
+    return {"silo": SiloGeometry, "silo_cylinder": CylinderSiloGeometry, "hopper_wedge": WedgeHopperGeometry,
+            "collision": CollisionGeometry, "channel": ChannelGeometry}
 
 
 def section_models() -> dict[str, Any]:

@@ -18,6 +18,8 @@ from orchestrator.scene.model import (
     Rheology,
     Scene,
     SiloGeometry,
+    CylinderSiloGeometry,
+    WedgeHopperGeometry,
 )
 
 SECTIONS: tuple[tuple[str, type[BaseModel]], ...] = (
@@ -25,6 +27,8 @@ SECTIONS: tuple[tuple[str, type[BaseModel]], ...] = (
     ("[material]", Material),
     ("[rheology]", Rheology),
     ("[geometry] kind = \"silo\"", SiloGeometry),
+    ("[geometry] kind = \"silo_cylinder\"", CylinderSiloGeometry),
+    ("[geometry] kind = \"hopper_wedge\"", WedgeHopperGeometry),
     ("[geometry] kind = \"collision\"", CollisionGeometry),
     ("[geometry] kind = \"channel\"", ChannelGeometry),
     ("[numerics]", Numerics),

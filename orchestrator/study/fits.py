@@ -13,13 +13,12 @@ import numpy as np
 
 from orchestrator.figures import plt
 from orchestrator.io.atomic import atomic_write
-from orchestrator.scene import Scene, SiloGeometry
+from orchestrator.scene import SILO_GEOMETRIES, Scene
 from orchestrator.theory.silo import (
     beverloo_flow_rate,
     fit_beverloo,
     fit_janssen_flow_rate,
     fit_linear,
-    hydraulic_diameter,
     janssen_flow_rate,
 )
 
@@ -32,7 +31,7 @@ CI95_PER_SIGMA = 1.96
 def _usable(scenes: list[Scene], rows: list[dict[str, Any]]) -> list[tuple[Scene, dict[str, Any]]]:
     return [
         (s, r) for s, r in zip(scenes, rows)
-        if r.get("status") == "ok" and Q_KEY in r and isinstance(s.geometry, SiloGeometry)
+        if r.get("status") == "ok" and Q_KEY in r and isinstance(s.geometry, SILO_GEOMETRIES)
     ]
 
 
@@ -65,12 +64,13 @@ def fit_study(law: str, scenes: list[Scene], rows: list[dict[str, Any]], folder:
     d = pairs[0][0].material.diameter
     fig, ax = plt.subplots(figsize=(4.5, 4.0), layout="tight")
     if law == "beverloo":
-        D = hydraulic_diameter([s.geometry.orifice_x for s, _ in pairs], [s.geometry.orifice_y for s, _ in pairs])
+        # a rectangle's hydraulic diameter, a circular orifice's diameter (each shape's beverloo_diameter)
+        D = np.array([s.geometry.beverloo_diameter for s, _ in pairs])
         phi = float(np.mean([r.get(PHI_KEY, 0.6) for _, r in pairs]))
         fit = fit_beverloo(D, q, d, phi, sigma=sigma)
         xs = np.linspace(D.min(), D.max(), 200)
         ax.plot(xs / d, beverloo_flow_rate(xs, d, fit.params["C"], fit.params["k"], phi), "-", label="Beverloo fit")
-        x_plot, xlabel, extra = D / d, "hydraulic diameter D/d", {"phi_used": phi}
+        x_plot, xlabel, extra = D / d, "orifice D/d (hydraulic diameter of a rectangle)", {"phi_used": phi}
     elif law == "janssen":
         H = np.array([s.geometry.fill_height for s, _ in pairs], dtype=float)
         fit = fit_janssen_flow_rate(H, q, sigma=sigma)

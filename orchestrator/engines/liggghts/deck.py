@@ -25,7 +25,8 @@ from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifi
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
-from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
+from orchestrator.scene import (SILO_GEOMETRIES, AnySiloGeometry, CollisionGeometry, CylinderSiloGeometry, Effect,
+                                Output, Scene, SiloGeometry, WedgeHopperGeometry, scene_hash)
 from orchestrator.scene.derived import DemContact, dem_contact
 
 #: Packing fraction assumed to turn a fill height into a grain count (random loose–close packing).
@@ -406,11 +407,14 @@ class Seeds:
 class SiloSettings(DeckSettings):
     """Everything ``silo.in.j2`` lays out (SI units; boxes are xlo xhi ylo yhi zlo zhi [m])."""
 
-    geo: SiloGeometry
+    geo: AnySiloGeometry
     levels: geom.SiloLevels
     n_grains: int
     fill_box: tuple[float, ...]
     recycle_box: tuple[float, ...]
+    fill_region: str  # LIGGGHTS region style and arguments of the fill region
+    recycle_region: str  # ... and of the recycling layer
+    fill_seeds: tuple[int, ...]  # one per pouring wave of a silo with a hopper (the fill region above it); else ()
     side_walls: tuple[SideWall, ...]
     seeds: Seeds
     recycle_seeds: tuple[int, ...]  # one per chunk of a cycle
@@ -441,9 +445,21 @@ class SiloSettings(DeckSettings):
     janssen_every: int
 
 
-def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
-    """The plane walls of the non-periodic sides."""
+#: The deck's title line for each silo shape.
+SILO_TITLES = {"silo": "box silo discharge", "silo_cylinder": "cylindrical silo discharge",
+               "hopper_wedge": "wedge hopper discharge"}
+
+
+def silo_side_walls(geo: AnySiloGeometry) -> tuple[SideWall, ...]:
+    """The plane walls of the non-periodic sides (a wedge's front and back; a cylinder has none:
+    its wall is the container mesh)."""
     walls: list[SideWall] = []
+    if isinstance(geo, CylinderSiloGeometry):
+        return ()
+    if isinstance(geo, WedgeHopperGeometry):
+        if geo.periodic_y:
+            return ()
+        return (SideWall("wall_y0", "yplane", 0.0, geo.width_x), SideWall("wall_y1", "yplane", geo.width_y, geo.width_x))
     if not geo.periodic_x:
         walls += [SideWall("wall_x0", "xplane", 0.0, geo.width_y), SideWall("wall_x1", "xplane", geo.width_x, geo.width_y)]
     if not geo.periodic_y:
@@ -454,7 +470,7 @@ def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
 def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     """Settings of the silo: fill, settle, open, discharge with optional recycling."""
     geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
+    assert isinstance(geo, SILO_GEOMETRIES)
     contact = dem_contact(scene)
     d = scene.material.diameter
     r = d / 2
@@ -481,9 +497,11 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         dump_region = (x0 - r, x1 + r, y0 - r, y1 + r, -r, PACKING_SLAB * d + r)
     side_walls = silo_side_walls(geo)
     janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
-    seeds = primes_from(seed_start(scene.seed), 3 + (cycle_chunks if recycling else 0))
+    recycle_seeds = cycle_chunks if recycling else 0
+    poured_by_waves = geo.hopper_top > 0  # the fill region above a hopper does not see its grains
+    seeds = primes_from(seed_start(scene.seed), 3 + recycle_seeds + (MAX_WAVES if poured_by_waves else 0))
     return SiloSettings(
-        common=contact_settings(scene, contact, "box silo discharge"),
+        common=contact_settings(scene, contact, SILO_TITLES[geo.kind]),
         geo=geo,
         boundary=f"{'p' if geo.periodic_x else 'f'} {'p' if geo.periodic_y else 'f'} f",
         processors=geom.processor_grid(np_, geo.width_x, geo.width_y),
@@ -497,9 +515,12 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         # must see the grains touching a wall (centre a little closer than r). A region narrowed by r
         # on each side left LIGGGHTS no volume to insert into in a thin cell 1.2 d deep.
         recycle_box=(0.0, geo.width_x, 0.0, geo.width_y, levels.recycle_bottom, levels.recycle_top),
+        fill_region=region_arguments(geo, d, geo.hopper_top, levels.fill_top),
+        recycle_region=region_arguments(geo, d, levels.recycle_bottom, levels.recycle_top),
+        fill_seeds=tuple(seeds[3 + recycle_seeds:]),
         side_walls=side_walls,
         seeds=Seeds(*seeds[:3]),
-        recycle_seeds=tuple(seeds[3:]),
+        recycle_seeds=tuple(seeds[3:3 + recycle_seeds]),
         seed_cycles=seed_cycles,
         wave_steps=wave_steps(scene, levels, dt),
         max_waves=MAX_WAVES,
@@ -539,6 +560,17 @@ def flow_every(discharge_steps: int, chunk_steps: int, target_precision: Optiona
     return every if target_precision is None else min(every, chunk_steps)
 
 
+def region_arguments(geo: AnySiloGeometry, d: float, z_low: float, z_high: float) -> str:
+    """The LIGGGHTS region (style and arguments) of the silo's whole cross-section between two heights
+    [m]: a block for the box and the wedge (above its hopper), a cylinder inscribed in the polygonal
+    wall of a cylindrical silo (so a grain inserted ``all_in`` never crosses the wall)."""
+    if isinstance(geo, CylinderSiloGeometry):
+        cx, cy = geo.center
+        radius = geom.inscribed_radius(geo.diameter / 2.0, geom.circle_segments(geo.diameter, d))
+        return f"cylinder z {g(cx)} {g(cy)} {g(radius)} {g(z_low)} {g(z_high)}"
+    return "block " + " ".join(g(v) for v in (0.0, geo.width_x, 0.0, geo.width_y, z_low, z_high))
+
+
 def template_context(settings: DeckSettings) -> dict[str, Any]:
     """The Jinja context of ``settings``: its fields and those of its contact settings, by name."""
     def shallow(obj: Any) -> dict[str, Any]:
@@ -564,6 +596,8 @@ def build_deck(scene: Scene, np_: int = 1) -> Deck:
     files = {}
     if silo.recycling:
         files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
+    if silo.fill_seeds:
+        files["fill_seeds.txt"] = "\n".join(str(p) for p in silo.fill_seeds) + "\n"
     if silo.stop_file:
         files[silo.stop_file] = STOP_FILE_IDLE
     geo = silo.geo

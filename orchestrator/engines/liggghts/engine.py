@@ -23,7 +23,7 @@ from orchestrator.engines.liggghts.early_stop import PrecisionWatch
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
-from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
+from orchestrator.scene import SILO_GEOMETRIES, AnySiloGeometry, CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.scene.derived import derived_summary
 
 #: the analysis stack, imported while LIGGGHTS runs (about 1 s of imports off the critical path)
@@ -43,17 +43,18 @@ class LiggghtsEngine:
         """Refuse what LIGGGHTS would refuse or what cannot work, before anything runs."""
         liggghts_command("in.liggghts", 1, "log.liggghts")  # MissingDependencyError if absent
         geo = scene.geometry
-        if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
-            raise InputError(f"geometry.kind = '{geo.kind}': the liggghts engine runs silo and collision")
-        if isinstance(geo, SiloGeometry):
+        if not isinstance(geo, (*SILO_GEOMETRIES, CollisionGeometry)):
+            raise InputError(f"geometry.kind = '{geo.kind}': the liggghts engine runs silo, silo_cylinder, "
+                             "hopper_wedge and collision")
+        if isinstance(geo, SILO_GEOMETRIES):
             self._check_silo(scene, geo)
         limits.check_limits(scene)  # 32-bit step counts, neighbour bins
 
     @staticmethod
-    def _check_silo(scene: Scene, geo: SiloGeometry) -> None:
+    def _check_silo(scene: Scene, geo: AnySiloGeometry) -> None:
         d = scene.material.diameter
         n = geom.expected_grain_count(geo, d, FILL_PACKING)
-        packing = n * math.pi * d**3 / 6 / (geo.width_x * geo.width_y * (geo.height - d))
+        packing = n * math.pi * d**3 / 6 / geo.volume_below(geo.height - d)
         if packing > MAX_FILL_PACKING:
             field = "n_grains" if geo.n_grains is not None else "fill_height"
             raise InputError(
@@ -83,6 +84,10 @@ class LiggghtsEngine:
         paths = deck.write(folder)
         if isinstance(scene.geometry, SiloGeometry):
             paths += list(geom.write_silo_meshes(scene.geometry, scene.material.diameter, folder).values())
+        elif isinstance(scene.geometry, SILO_GEOMETRIES):
+            from orchestrator.engines.liggghts.shapes import write_shape_meshes  # pyvista: imported when used
+
+            paths += list(write_shape_meshes(scene.geometry, scene.material.diameter, folder).values())
         return deck, paths
 
     # ------------------------------------------------------------------------------ run

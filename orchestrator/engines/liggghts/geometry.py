@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 
 from orchestrator.analysis.silo import orifice_bounds
 from orchestrator.io.atomic import atomic_write_text
-from orchestrator.scene import SiloGeometry
+from orchestrator.scene import AnySiloGeometry, SiloGeometry
+from orchestrator.scene.model import height_of_volume
 
 #: Below the floor (in grain diameters): where grains are counted, deleted, and caught.
 COUNT_DEPTH = 1.0
@@ -28,6 +29,21 @@ DOMAIN_DEPTH = 6.0
 #: above the expected free surface H, capped below the lid.
 RECYCLE_GAP = 2.0
 RECYCLE_THICKNESS = 3.0
+
+
+#: Circles are polygons of sides about a grain long, at least MIN_CIRCLE_SEGMENTS of them.
+MIN_CIRCLE_SEGMENTS = 48
+
+
+def circle_segments(diameter: float, d: float) -> int:
+    """Sides of the polygon standing for a circle of ``diameter`` [m] (grains of diameter d [m])."""
+    return max(MIN_CIRCLE_SEGMENTS, math.ceil(math.pi * diameter / d))
+
+
+def inscribed_radius(radius: float, segments: int) -> float:
+    """Radius of the circle inscribed in the regular polygon of ``segments`` sides around ``radius`` [m]:
+    a grain inside it never crosses the polygonal wall."""
+    return radius * math.cos(math.pi / segments)
 
 
 def rectangle_grid_triangles(xs: NDArray[np.float64], ys: NDArray[np.float64], z: float,
@@ -116,28 +132,28 @@ class SiloLevels:
     recycle_top: float
 
 
-def expected_grain_count(geo: SiloGeometry, d: float, packing: float) -> int:
-    """N filling the box to geo.fill_height at packing fraction ``packing`` (or geo.n_grains)."""
+def expected_grain_count(geo: AnySiloGeometry, d: float, packing: float) -> int:
+    """N filling the silo to geo.fill_height at packing fraction ``packing`` (or geo.n_grains)."""
     if geo.n_grains is not None:
         return geo.n_grains
-    return int(round(packing * geo.width_x * geo.width_y * geo.fill_height / (math.pi * d**3 / 6)))
+    return int(round(packing * geo.volume_below(geo.fill_height) / (math.pi * d**3 / 6)))
 
 
-def silo_levels(geo: SiloGeometry, d: float, n_grains: int, packing: float, fill_factor: float) -> SiloLevels:
+def silo_levels(geo: AnySiloGeometry, d: float, n_grains: int, packing: float, fill_factor: float) -> SiloLevels:
     """Levels of the deck: N grains settle to ``packing``; they are poured into a region up to
-    ``fill_factor`` × the expected fill height (at most the box top)."""
+    ``fill_factor`` × the expected fill height (at most the box top). Recycled grains are inserted
+    above a hopper's top, where the walls are vertical."""
     grain_volume = math.pi * d**3 / 6
-    area = geo.width_x * geo.width_y
-    expected = geo.fill_height or n_grains * grain_volume / (packing * area)
+    expected = geo.fill_height or height_of_volume(geo, n_grains * grain_volume / packing)
     top = geo.height - d / 2
-    recycle_bottom = min(expected + RECYCLE_GAP * d, top - d)
+    recycle_bottom = min(max(expected, geo.hopper_top) + RECYCLE_GAP * d, top - d)
     return SiloLevels(
         domain_bottom=-DOMAIN_DEPTH * d,
         catch=-CATCH_DEPTH * d,
         delete_below=-DELETE_DEPTH * d,
         count=-COUNT_DEPTH * d,
         expected_fill=expected,
-        fill_top=min(top, max(fill_factor * expected, expected + RECYCLE_GAP * d)),
+        fill_top=min(top, max(fill_factor * expected, expected + RECYCLE_GAP * d, geo.hopper_top + RECYCLE_GAP * d)),
         recycle_bottom=recycle_bottom,
         recycle_top=min(recycle_bottom + RECYCLE_THICKNESS * d, top),
     )

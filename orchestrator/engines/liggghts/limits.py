@@ -24,7 +24,7 @@ from orchestrator.engines.liggghts.deck import (INT32_MAX, SKIN, CollisionSettin
                                               silo_settings)
 from orchestrator.engines.liggghts.geometry import DOMAIN_DEPTH
 from orchestrator.errors import InputError
-from orchestrator.scene import CollisionGeometry, Scene, SiloGeometry
+from orchestrator.scene import SILO_GEOMETRIES, CollisionGeometry, Scene
 from orchestrator.scene.derived import dem_contact
 
 #: Neighbour bins LIGGGHTS may allocate over the box.
@@ -141,7 +141,7 @@ def check_neighbor_bins(scene: Scene) -> None:
         Naming the longest side, its value and its allowed maximum given the other two.
     """
     geo = scene.geometry
-    if not isinstance(geo, SiloGeometry):
+    if not isinstance(geo, SILO_GEOMETRIES):
         return  # a collision's box is a few diameters
     d = scene.material.diameter
     size = (1.0 + SKIN) * d / 2.0
@@ -169,7 +169,7 @@ def check_limits(scene: Scene, np_: int = 1) -> None:
     settings: Optional[Union[SiloSettings, CollisionSettings]] = None
     if isinstance(scene.geometry, CollisionGeometry):
         settings = collision_settings(scene)
-    elif isinstance(scene.geometry, SiloGeometry):
+    elif isinstance(scene.geometry, SILO_GEOMETRIES):
         settings = silo_settings(scene, np_)
     if settings is not None:
         check_step_counts(scene, settings)

@@ -32,7 +32,7 @@ from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
 from orchestrator.io.dump import iter_dump, snapshot_to_vtk
 from orchestrator.io.rundir import RunDirectory
-from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
+from orchestrator.scene import SILO_GEOMETRIES, CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.theory.silo import equivalent_radius, fit_janssen_wall_stress, janssen_coefficients
 
 _FILLED = re.compile(r"grainflow: filled (\d+) grains")
@@ -66,7 +66,7 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
     ended is added (:class:`~orchestrator.analysis.precision.EarlyStop`).
     """
     geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
+    assert isinstance(geo, SILO_GEOMETRIES)
     d = scene.material.diameter
     plan = deck.plan
     assert isinstance(plan, SiloPlan)

@@ -338,7 +338,7 @@ class CylinderSiloGeometry(_Strict):
         """Volume of the container below height ``z`` [m³]: frustum, then cylinder."""
         z = min(max(z, 0.0), self.height)
         r0, r1, top = self.orifice_diameter / 2.0, self.diameter / 2.0, self.hopper_top
-        if z <= top:
+        if 0.0 < z <= top:
             rz = r0 + (r1 - r0) * z / top
             return math.pi * z * (r0 * r0 + r0 * rz + rz * rz) / 3.0
         cone = math.pi * top * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0

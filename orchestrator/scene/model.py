@@ -716,7 +716,9 @@ def _shape_problems(geo: Union[CylinderSiloGeometry, WedgeHopperGeometry], d: fl
         opening, across = geo.orifice_x, geo.width_x
     if problems or opening >= across:
         return problems
-    if geo.hopper_top > geo.height - 4 * d:
+    if geo.height < 4 * d:
+        problems.append(f"geometry.height = {geo.height:g} m: must be at least 4 d ({4 * d:g} m)")
+    elif geo.hopper_top > geo.height - 4 * d:
         angle = getattr(geo, "hopper_half_angle")
         steepest = math.degrees(math.atan((across - opening) / 2.0 / (geo.height - 4 * d)))
         problems.append(

@@ -107,7 +107,7 @@ def test_reference_scenes_derive_the_thesis_groups(path):
         ("materials", {}, "materials: unknown key (allowed keys here: name, engine"),
         ("engine", "lammps", "engine = 'lammps': Input should be 'liggghts', 'native', 'fenicsx' or 'analytic'"),
         ("effects", ["gravity", "magnetism"], "effects.1 = 'magnetism'"),
-        ("geometry.kind", "blob", "geometry.kind: must be one of silo, collision, channel"),
+        ("geometry.kind", "blob", "geometry.kind: must be one of silo, silo_cylinder, hopper_wedge, collision, channel"),
     ],
 )
 def test_each_bad_value_is_named(silo, dotted, value, expected):
@@ -186,7 +186,7 @@ def test_fill_height_xor_n_grains(silo):
 
 def test_engine_geometry_mismatch(couette):
     couette["engine"] = "liggghts"
-    assert "geometry.kind = 'channel': engine 'liggghts' runs collision, silo geometries" in _error(couette)
+    assert "geometry.kind = 'channel': engine 'liggghts' runs collision, hopper_wedge, silo, silo_cylinder geometries" in _error(couette)
 
 
 def test_channel_requires_its_driving_field(couette):

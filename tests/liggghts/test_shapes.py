@@ -156,6 +156,8 @@ def test_small_cylinder_with_cone_recycles_counts_and_measures_packing(tmp_path)
     expected = beverloo_flow_rate(geo.orifice_diameter, D, BEVERLOO_C, BEVERLOO_K, m["orifice_packing_fraction"])
     assert m["flow_rate_beverloo_literature"] == pytest.approx(float(expected), rel=1e-9)
     assert m["dangerous_builds"] == 0
+    # the walls are whole: no mesh node outside the simulation box (LIGGGHTS would delete its elements)
+    assert not any("Not all nodes of fix mesh" in w for w in m["liggghts_warnings"])
 
 
 @requires_liggghts

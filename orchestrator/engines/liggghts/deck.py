@@ -505,7 +505,7 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         geo=geo,
         boundary=f"{'p' if geo.periodic_x else 'f'} {'p' if geo.periodic_y else 'f'} f",
         processors=geom.processor_grid(np_, geo.width_x, geo.width_y),
-        domain=(0.0, geo.width_x, 0.0, geo.width_y, levels.domain_bottom, geo.height),
+        domain=silo_domain(geo, d, levels.domain_bottom),
         levels=levels,
         n_grains=n_grains,
         # the fill region counts grains by their centres: it must hold those resting on the
@@ -558,6 +558,18 @@ def flow_every(discharge_steps: int, chunk_steps: int, target_precision: Optiona
     """
     every = max(1, discharge_steps // FLOW_SAMPLES)
     return every if target_precision is None else min(every, chunk_steps)
+
+
+def silo_domain(geo: AnySiloGeometry, d: float, bottom: float) -> tuple[float, ...]:
+    """The simulation box [m]: the box silo's own walls bound it; a mesh-walled shape gets a margin
+    of d beyond its walls and top (non-periodic sides), since LIGGGHTS deletes the mesh elements
+    with a node outside the box and the single-precision vertices of a revolved wall may lie a
+    rounding outside it ("Not all nodes of fix mesh inside simulation box")."""
+    if isinstance(geo, SiloGeometry):
+        return (0.0, geo.width_x, 0.0, geo.width_y, bottom, geo.height)
+    mx = 0.0 if geo.periodic_x else d
+    my = 0.0 if geo.periodic_y else d
+    return (-mx, geo.width_x + mx, -my, geo.width_y + my, bottom, geo.height + d)
 
 
 def region_arguments(geo: AnySiloGeometry, d: float, z_low: float, z_high: float) -> str:

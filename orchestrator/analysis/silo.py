@@ -143,11 +143,14 @@ def silo_probe(scene: Scene, expected_fill: float, planned_snapshots: float, rad
     """
     geo = _silo(scene)
     d = scene.material.diameter
+    cylinder = isinstance(geo, CylinderSiloGeometry)
     return SiloProbe(
         orifice=orifice_bounds(geo),
         slab_height=PACKING_SLAB * d,
         heights=profile_heights(d, expected_fill),
-        x_grid=np.arange(0.0, geo.width_x + 1e-12, d / 4),
+        # a cylinder's profiles are v_z(r), r from its axis to its wall; a box's and a wedge's v_z(x)
+        x_grid=np.arange(0.0, (geo.diameter / 2 if cylinder else geo.width_x) + 1e-12, d / 4),
+        axis=geo.center if cylinder else None,
         band=d,
         kernel=d / 2,
         packing=scene.wants(Output.ORIFICE_PACKING),
@@ -254,8 +257,8 @@ def particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries
     """
     geo = _silo(scene)
     d = scene.material.diameter
-    cx = geo.center[0]
     probe = series.probe
+    cx = 0.0 if probe.axis is not None else geo.center[0]  # v_z(r) peaks at r = 0
     start, end = (t_open + window[0], t_open + window[1]) if window else (-math.inf, math.inf)
     steady = series.window(start, end)
     metrics: dict[str, Any] = {"snapshots": series.snapshots}
@@ -275,7 +278,8 @@ def particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries
     if steady.profiles is not None and steady.snapshots:
         heights, x_grid, profiles = probe.heights, probe.x_grid, steady.profiles
         fit = fit_b_of_z(heights, x_grid, profiles, cx)
-        rows = [{"z": z, "x": x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(x_grid, row)]
+        across = "r" if probe.axis is not None else "x"  # a cylinder's abscissa is the distance from its axis
+        rows = [{"z": z, across: x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(x_grid, row)]
         run.write_table("velocity_profiles", pd.DataFrame(rows))
         run.write_table("kinematic_b", pd.DataFrame({"z": heights, "b": fit.b, "b_stderr": fit.b_stderr,
                                                      "flux_per_depth": fit.flux}))

@@ -36,6 +36,9 @@ class SiloProbe:
     packing: bool = True
     profiles: bool = True
     overlap_every: int = 1  # overlaps on every n-th snapshot (the neighbour search is the costly step)
+    # (x, y) of a vertical axis: profiles are then v_z(r) in the distance r from it (a cylinder's
+    # axisymmetric flow), x_grid holding r [m]; None: v_z(x) over all y
+    axis: Optional[tuple[float, float]] = None
 
 
 @dataclass(frozen=True)
@@ -81,7 +84,11 @@ class SiloSnapshotSeries:
             if vz is None:
                 raise ValueError("velocity profiles need the grains' v_z")
             mass = np.asarray(radius) ** 3 if radius is not None else 1.0  # one density: m ∝ R³
-            weighted_v, weight = profile_sums(probe.heights, probe.x_grid, probe.band, probe.kernel, x, z, vz, mass)
+            across = np.asarray(x, dtype=float)
+            if probe.axis is not None:
+                across = np.hypot(across - probe.axis[0], np.asarray(y, dtype=float) - probe.axis[1])
+            weighted_v, weight = profile_sums(probe.heights, probe.x_grid, probe.band, probe.kernel, across, z, vz,
+                                              mass)
             self._weighted_v.append(weighted_v)
             self._weight.append(weight)
 

@@ -55,9 +55,9 @@ OUTPUT_RULES: dict[Output, OutputRule] = {
         frozenset({Effect.GRAVITY}), SILO_KINDS, "discharge is driven by gravity"
     ),
     Output.ORIFICE_PACKING: OutputRule(frozenset(), SILO_KINDS, ""),
-    # v_z(x) profiles across a plane through the orifice: a cylinder's would be v_z(r), not measured yet
+    # v_z(x) across the orifice (box, wedge), v_z(r) from the axis (cylinder)
     Output.VELOCITY_PROFILES: OutputRule(
-        frozenset({Effect.GRAVITY}), frozenset({"silo", "hopper_wedge"}), "profiles are taken during discharge"
+        frozenset({Effect.GRAVITY}), SILO_KINDS, "profiles are taken during discharge"
     ),
     Output.JANSSEN_STRESS: OutputRule(
         frozenset({Effect.GRAVITY, Effect.WALL_FRICTION}),

@@ -11,6 +11,7 @@ import math
 import re
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy import integrate
 
@@ -25,7 +26,8 @@ from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate
 from .conftest import requires_liggghts, scene
 
 D = 5e-4
-SMALL_CYLINDER = ("geometry.diameter=6e-3", "geometry.height=1.5e-2", "geometry.n_grains=600", "numerics.duration=0.05")
+SMALL_CYLINDER = ("geometry.diameter=6e-3", "geometry.height=1.5e-2", "geometry.n_grains=600", "numerics.duration=0.05",
+                  "outputs=['flow_rate', 'orifice_packing', 'velocity_profiles']")
 SMALL_WEDGE = ("geometry.width_x=6e-3", "geometry.height=1.5e-2", "geometry.n_grains=400", "numerics.duration=0.05")
 
 
@@ -58,11 +60,6 @@ def test_native_engine_runs_the_box_only():
     assert ENGINE_GEOMETRIES["native"] == {"silo", "collision"}
     with pytest.raises(ValueError, match=r"geometry\.kind = 'silo_cylinder': engine 'native' runs collision, silo"):
         scene("silo_cylinder", 'engine="native"')
-
-
-def test_cylinder_profiles_are_refused_until_measured_in_r():
-    with pytest.raises(ValueError, match=r"outputs: 'velocity_profiles' does not apply to a silo_cylinder"):
-        scene("silo_cylinder", "outputs=['flow_rate', 'velocity_profiles']")
 
 
 # ----------------------------------------------------------------------------- volumes
@@ -156,6 +153,9 @@ def test_small_cylinder_with_cone_recycles_counts_and_measures_packing(tmp_path)
     expected = beverloo_flow_rate(geo.orifice_diameter, D, BEVERLOO_C, BEVERLOO_K, m["orifice_packing_fraction"])
     assert m["flow_rate_beverloo_literature"] == pytest.approx(float(expected), rel=1e-9)
     assert m["dangerous_builds"] == 0
+    # v_z(r) from the axis: fastest within a grain of it, at every height; the table's abscissa is r
+    assert all(abs(r) <= D for r in m["profile_peak_offset_m"]) and max(m["profile_peak_vz_m_per_s"]) < 0
+    assert list(pd.read_csv(result.run_dir / "tables" / "velocity_profiles.csv").columns) == ["z", "r", "vz"]
     # the walls are whole: no mesh node outside the simulation box (LIGGGHTS would delete its elements)
     assert not any("Not all nodes of fix mesh" in w for w in m["liggghts_warnings"])
 

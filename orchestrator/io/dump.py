@@ -23,10 +23,13 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Iterator, Optional, Sequence
+from xml.etree import ElementTree
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
+
+from orchestrator.io.atomic import atomic_write_text
 
 
 @dataclass(frozen=True)
@@ -267,3 +270,66 @@ def snapshot_to_vtk(snapshot: Snapshot, path: str | Path) -> Path:
     cloud.save(partial)
     os.replace(partial, path)
     return path
+
+
+def write_pvd(path: str | Path, datasets: Sequence[tuple[float, str | Path]]) -> Path:
+    """Write a ParaView collection (``.pvd``): a time series of VTK files at their physical times.
+
+    ParaView opens the series with these times (a bare ``grains_*.vtp`` glob only counts files).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.pvd`` file; written atomically.
+    datasets : sequence of (float, str or Path)
+        (time [s], VTK file) pairs; files relative to the ``.pvd``'s folder (as ParaView reads
+        them), in time order.
+
+    Returns
+    -------
+    Path
+        The collection file, complete on disk.
+
+    Raises
+    ------
+    ValueError
+        For a time that is not finite, or times out of order (nothing is written).
+    """
+    times = [float(t) for t, _ in datasets]
+    if not all(np.isfinite(times)) or any(b < a for a, b in zip(times, times[1:])):
+        raise ValueError(f"{path}: .pvd times must be finite and in increasing order, got {times}")
+    root = ElementTree.Element("VTKFile", type="Collection", version="0.1")
+    collection = ElementTree.SubElement(root, "Collection")
+    for time, file in zip(times, (f for _, f in datasets)):
+        ElementTree.SubElement(collection, "DataSet", timestep=repr(time), group="", part="0",
+                               file=Path(file).as_posix())
+    ElementTree.indent(root)
+    text = '<?xml version="1.0"?>\n' + ElementTree.tostring(root, encoding="unicode") + "\n"
+    return atomic_write_text(path, text)
+
+
+def write_step_series(folder: str | Path, time_step: float, stem: str = "grains") -> Optional[Path]:
+    """``<folder>/<stem>.pvd`` over the files ``<stem>_<step>.vtp`` there, at step × ``time_step``.
+
+    The DEM engines name each snapshot's file by its timestep (``grains_0000017500.vtp``); with a
+    constant time step that gives its physical time.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder of the ``.vtp`` files.
+    time_step : float
+        The run's time step [s].
+    stem : str
+        The files' name before ``_<step>``.
+
+    Returns
+    -------
+    Path or None
+        The collection file (:func:`write_pvd`), None when the folder holds no such file.
+    """
+    files = sorted((int(f.stem.rsplit("_", 1)[1]), f.name) for f in Path(folder).glob(f"{stem}_*.vtp")
+                   if f.stem.rsplit("_", 1)[1].isdigit())
+    if not files:
+        return None
+    return write_pvd(Path(folder) / f"{stem}.pvd", [(step * time_step, name) for step, name in files])

@@ -111,7 +111,7 @@ def test_study_and_report(tmp_path):
     rep = grainflow("report", *runs, "--out", str(tmp_path / "report"), "--json", cwd=tmp_path)
     assert rep.returncode == 0, rep.stderr
     page = (tmp_path / "report" / "index.html").read_text()
-    assert page.count("<h3>") == 4 and "profiles_couette.png" in page
+    assert page.count('<section class="run">') == 4 and "Channel profiles: couette" in page
 
 
 def test_report_refuses_a_folder_that_is_not_a_run(tmp_path):
@@ -196,8 +196,8 @@ def test_path_and_usage_errors_are_a_message_and_exit_2_never_a_traceback(tmp_pa
 
 
 def test_report_overlays_the_reference_it_promises():
-    """report/__init__.py promises: Couette, or the consistent Poiseuille variant; none for the inlet."""
-    from orchestrator.report.figures import semi_analytic_profile
+    """report/compare.py promises: Couette, or the consistent Poiseuille variant; none for the inlet."""
+    from orchestrator.report.compare import semi_analytic_profile
     from orchestrator.scene import load_scene
     from orchestrator.theory.poiseuille import solve_poiseuille
 

@@ -16,6 +16,7 @@ from mpi4py import MPI
 from orchestrator.analysis import channel
 from orchestrator.engines.fenicsx import cases, channel1d, channel2d
 from orchestrator.figures import profile_figure
+from orchestrator.io.atomic import atomic_write_json
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.errors import SolverError
 from orchestrator.scene import Output, Scene
@@ -37,8 +38,36 @@ def _fields_path(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> Optional[st
         return None
     if comm.rank == 0:
         run.work  # noqa: B018  (the property creates the folder)
+        atomic_write_json(run.work / FIELDS_SCALE_FILE, field_scales(scene))
     comm.barrier()
     return str(run.work / "fields.xdmf")
+
+
+#: beside work/fields.xdmf: the scales that turn its dimensionless coordinates and fields into SI
+FIELDS_SCALE_FILE = "fields_scale.json"
+
+
+def field_scales(scene: Scene) -> dict[str, Any]:
+    """The scales of the dimensionless XDMF fields: x = x* H, u = u* U, p = p* P0 (its times are
+    already in s).
+
+    U is U0 (Couette, §5.3.1), sqrt(-K H/ρs) (Poiseuille, §5.4.1) or U_max (inlet, §4.4).
+
+    Returns
+    -------
+    dict
+        ``length_m``, ``velocity_m_per_s``, ``stress_pa``, and a ``note`` saying how to use them.
+    """
+    geo = scene.geometry
+    if geo.flow == "couette":
+        velocity = geo.plate_velocity
+    elif geo.flow == "poiseuille":
+        velocity = float(np.sqrt(-geo.pressure_gradient * geo.height / scene.material.density))
+    else:
+        velocity = geo.inflow_velocity
+    return {"length_m": geo.height, "velocity_m_per_s": velocity, "stress_pa": geo.pressure,
+            "note": "fields.xdmf is dimensionless: multiply its coordinates by length_m, u by "
+                    "velocity_m_per_s, p and stresses by stress_pa; its times are in s"}
 
 
 def _timed_solve(solve: Any, case: Any, scene: Scene, run: RunDirectory, comm: MPI.Comm) -> tuple[Any, float]:
@@ -81,7 +110,7 @@ def _run_1d(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any]:
     groups = channel_groups(scene)
     num = scene.numerics
     metrics: dict[str, Any] = {
-        **groups, "flow": case.flow, "engine": "fenicsx",
+        **groups.to_dict(), "flow": case.flow, "engine": "fenicsx",
         "formulation": "mixed" if case.mixed else "primal",
         "stress_divergence": num.stress_divergence,
         "regularisation": case.closure.kind, "delta": case.closure.delta,
@@ -147,7 +176,7 @@ def _run_inlet(scene: Scene, run: RunDirectory, comm: MPI.Comm) -> dict[str, Any
     _require_finite("the outlet profile", result.u_outlet, result.u_probe)
     num = scene.numerics
     metrics: dict[str, Any] = {
-        **channel_groups(scene), "flow": "inlet", "engine": "fenicsx",
+        **channel_groups(scene).to_dict(), "flow": "inlet", "engine": "fenicsx",
         "rheology": scene.rheology.model, "stress_divergence": num.stress_divergence,
         "inertia": case.density > 0.0, "inertia_number": case.density,
         "cells_x": case.cells_x, "cells_y": case.cells_y, "element_degree": case.degree,

@@ -21,7 +21,9 @@ import jinja2
 import numpy as np
 
 import orchestrator
-from orchestrator.analysis.silo import PACKING_SLAB, literature_flow_rate, orifice_bounds
+from orchestrator.analysis.silo import PACKING_SLAB, orifice_bounds
+from orchestrator.analysis.silo_levels import (  # noqa: F401  (FILL_PACKING: read by the engine and results)
+    DEFAULT_SNAPSHOTS, FILL_PACKING, flow_every, recycle_chunk_steps)
 from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
@@ -29,8 +31,6 @@ from orchestrator.scene import (SILO_GEOMETRIES, AnySiloGeometry, CollisionGeome
                                 Output, Scene, SiloGeometry, WedgeHopperGeometry, scene_hash)
 from orchestrator.scene.derived import DemContact, dem_contact
 
-#: Packing fraction assumed to turn a fill height into a grain count (random loose–close packing).
-FILL_PACKING = 0.6
 #: Grains are poured in waves, each filling the free space of the fill region up to about this
 #: packing fraction (random sequential insertion jams near 0.38); the fill region reaches at most
 #: FILL_REGION_FACTOR × the expected fill height, and at most MAX_WAVES waves are poured.
@@ -39,11 +39,6 @@ FILL_REGION_FACTOR = 2.5
 MAX_WAVES = 20
 #: Neighbour skin [grain diameters].
 SKIN = 0.25
-#: Recycling step: at most this fraction of N leaves between two re-insertions (N within 1 %).
-RECYCLE_FRACTION = 2e-3
-#: ... and at most this long [s], so grains falling from the deletion level do not reach the catch plane.
-MAX_CHUNK_TIME = 2e-3
-MIN_CHUNK_STEPS = 50
 #: Recycled grains are inserted with the prime seeds of ``seeds.txt``, one per chunk; the file
 #: holds at most this many and the deck goes through it as many times as needed (see silo.in.j2).
 #: A seed's random positions meet a different packing each time: the grains it placed a cycle
@@ -54,8 +49,8 @@ INT32_MAX = 2**31 - 1
 #: The deck's prime seeds start below this, so that 3 + RECYCLE_SEEDS primes fit under INT32_MAX
 #: (prime gaps below 2^31 are under 300).
 SEED_CEILING = INT32_MAX - 10**6
-#: Samples of the cumulative count over the discharge, and default particle snapshots.
-FLOW_SAMPLES = 500
+#: A prime, so that seed ↦ seed_start(seed) is one-to-one over the seeds (see seed_start).
+SEED_SPREAD = 1_000_003
 #: The flow record silo.in.j2 writes (fix print), one row a sample: time count mass atoms inside.
 FLOW_FILE = "flow.txt"
 #: The control file a discharge with a target precision reads after every chunk: grainflow writes
@@ -63,7 +58,6 @@ FLOW_FILE = "flow.txt"
 STOP_FILE = "stop.in"
 STOP_FILE_IDLE = "# grainflow writes 'variable grainflow_stop equal 1' here to end the discharge\n"
 STOP_FILE_STOP = "variable grainflow_stop equal 1\n"
-DEFAULT_SNAPSHOTS = 100
 #: The particle dump of a silo run, in its work folder.
 DUMP_FILE = "dump.grains"
 #: The wall forces of the settled column (output ``janssen_stress``), and how long they are sampled.
@@ -140,9 +134,15 @@ def _small_primes(limit: int) -> list[int]:
 
 
 def seed_start(seed: int) -> int:
-    """Where the deck's prime seeds start for the scene's ``seed``: 10000 + seed, wrapped so that
-    the largest of them still fits LIGGGHTS's 32-bit integers."""
-    return 10_000 + seed % (SEED_CEILING - 10_000)
+    """Where the deck's prime seeds start for the scene's ``seed``.
+
+    Consecutive seeds start SEED_SPREAD apart (modulo the range that keeps the largest prime within
+    LIGGGHTS's 32-bit integers): 10 000 + seed made seeds 0–7 share the first prime 10 007 and
+    every seed share the primes of its neighbours, so different seeds ran the same pour. With the
+    spread, the 3 + RECYCLE_SEEDS primes of a seed (about 22 000 integers) overlap no other seed's
+    for the first 10 000 seeds (the closest two starts are 65 599 apart).
+    """
+    return 10_007 + (seed * SEED_SPREAD) % (SEED_CEILING - 10_007)
 
 
 @dataclass(frozen=True)
@@ -371,16 +371,6 @@ def janssen_columns(side_walls: Sequence[SideWall]) -> list[str]:
     return ["z", "radius", FLOOR_FORCE_COLUMN] + [c for wall in side_walls for c in wall_force_columns(wall)]
 
 
-def recycle_chunk_steps(scene: Scene, n_grains: int, dt: float) -> int:
-    """Steps between two recycling operations: Beverloo's Q (literature C, k) × chunk ≤
-    RECYCLE_FRACTION × N, and chunk ≤ MAX_CHUNK_TIME."""
-    q_estimate = literature_flow_rate(scene, FILL_PACKING)
-    chunk_time = MAX_CHUNK_TIME
-    if q_estimate > 0:
-        chunk_time = min(chunk_time, RECYCLE_FRACTION * n_grains / q_estimate)
-    return max(MIN_CHUNK_STEPS, int(chunk_time / dt))
-
-
 def wave_steps(scene: Scene, levels: geom.SiloLevels, dt: float) -> int:
     """Steps between two pouring waves: the free-fall time from the top of the fill region to
     the expected free surface, so a wave has landed before the next one looks for free space."""
@@ -547,17 +537,6 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         janssen_steps=janssen_steps,
         janssen_every=max(1, janssen_steps // JANSSEN_SNAPSHOTS),
     )
-
-
-def flow_every(discharge_steps: int, chunk_steps: int, target_precision: Optional[float]) -> int:
-    """Steps between two samples of the flow record.
-
-    FLOW_SAMPLES over the planned discharge; with a target precision the duration is only an
-    upper bound and the run may stop after a small part of it, so the record is sampled at least
-    once a chunk (the stop is decided once a chunk anyway), however long the bound.
-    """
-    every = max(1, discharge_steps // FLOW_SAMPLES)
-    return every if target_precision is None else min(every, chunk_steps)
 
 
 def silo_domain(geo: AnySiloGeometry, d: float, bottom: float) -> tuple[float, ...]:

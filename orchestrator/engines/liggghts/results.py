@@ -30,7 +30,7 @@ from orchestrator.engines.liggghts.deck import (DUMP_FILE, FILL_PACKING, FLOW_FI
 from orchestrator.engines.liggghts.early_stop import PrecisionWatch
 from orchestrator.engines.liggghts.runner import RunOutcome
 from orchestrator.errors import SolverError
-from orchestrator.io.dump import iter_dump, snapshot_to_vtk
+from orchestrator.io.dump import iter_dump, snapshot_to_vtk, write_step_series
 from orchestrator.io.rundir import RunDirectory
 from orchestrator.scene import SILO_GEOMETRIES, CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.theory.silo import equivalent_radius, fit_janssen_wall_stress, janssen_coefficients
@@ -90,9 +90,14 @@ def analyse_silo(scene: Scene, run: RunDirectory, deck: Deck, outcome: RunOutcom
         series = series if series is not None else reduce_dump(scene, run, plan)
     else:
         series = None
-    metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
+    early_stop = None
     if watch is not None and flow is not None:
-        metrics.update(watch.outcome(float(flow["t"].iloc[-1])).metrics())
+        early_stop = watch.outcome(float(flow["t"].iloc[-1]))
+        if watch.decided_rows is not None:  # analyse the record the decision was taken on
+            flow = flow.iloc[:watch.decided_rows]
+    metrics.update(discharge_metrics(scene, run, flow, series, t_open, FILL_PACKING))
+    if early_stop is not None:
+        metrics.update(early_stop.metrics())
     return metrics
 
 
@@ -163,11 +168,11 @@ def outcome_steps(outcome: RunOutcome) -> int:
 
 
 def read_flow(run: RunDirectory, t_open: float) -> pd.DataFrame:
-    """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt`` (LIGGGHTS's
-    ``time`` column kept beside ``t``, the time since the opening at ``t_open`` [s])."""
+    """The flow table of :mod:`orchestrator.analysis.silo` from ``work/flow.txt``: one time column,
+    ``t``, the time since the opening at ``t_open`` [s] (kept in the metrics as ``open_time_s``)."""
     data = np.loadtxt(run.work / FLOW_FILE, comments="#", ndmin=2)
     flow = pd.DataFrame(data, columns=["time", "count", "mass", "atoms", "inside"])
-    flow["t"] = flow["time"] - t_open
+    flow.insert(0, "t", flow.pop("time") - t_open)
     return flow
 
 
@@ -196,4 +201,6 @@ def reduce_dump(scene: Scene, run: RunDirectory, plan: SiloPlan, writer_done: Op
         column = lambda name: snap.column(name) if name in snap.columns else None  # noqa: E731
         series.add(snap.timestep * dt, snap.column("x"), snap.column("y"), snap.column("z"),
                    column("vz"), column("radius"))
+    if vtk_dir:  # ParaView's time series, times since the start of the run [s] (opening: open_time_s)
+        write_step_series(vtk_dir, dt)
     return series

@@ -101,7 +101,8 @@ def test_friction_extremes_discharge_stably(tmp_path, mu):
     bounded overlaps."""
     m = execute(scene("silo_small_native", *TINY, f"material.friction={mu}", f"material.wall_friction={mu}",
                       "numerics.duration=0.02"), tmp_path).metrics
-    assert m["flow_rate_grains_per_s"] > 0 and m["max_overlap_over_d"] < 0.2
+    # 20 ms is still the start-up: the stationarity test may withhold a steady Q, the count is there
+    assert m["grains_discharged"] > 0 and m["max_overlap_over_d"] < 0.2
 
 
 def test_without_recycling_the_grains_leave(tmp_path):
@@ -132,7 +133,8 @@ def test_hertz_and_rolling_friction_discharge_stably(tmp_path):
                            'effects=["gravity","friction","wall_friction","rotation","rolling_friction","recycling"]'])
     del raw["material"]["contact_time"]
     m = execute(scene_from_dict(raw), tmp_path).metrics
-    assert m["flow_rate_grains_per_s"] > 0 and m["max_overlap_over_d"] < 0.2
+    # 15 ms is still the start-up: the stationarity test may withhold a steady Q, the count is there
+    assert m["grains_discharged"] > 0 and m["max_overlap_over_d"] < 0.2
 
 
 def test_target_precision_stops_the_discharge_once_q_is_known(tmp_path):

@@ -102,9 +102,15 @@ def couette_groups(H: float, d: float, U0: float, P0: float, rho_s: float,
                          alpha=U0 / math.sqrt(P0 / rho_s), phi=phi)
 
 
+#: Smallest α the Couette solution resolves: Λ_c ∝ α, and below ~1e-35 the root for µ2 − k1 is
+#: lost in double precision (brentq stops converging); 1e-12 leaves a wide margin.
+ALPHA_MIN = 1e-12
+
+
 def _check_groups(eps: float, alpha: float, lam: float | None = None) -> None:
     require(math.isfinite(eps) and eps >= 0, "eps", eps, "[0, inf)")
-    require(math.isfinite(alpha) and alpha > 0, "alpha", alpha, "(0, inf)")
+    require(math.isfinite(alpha) and alpha >= ALPHA_MIN, "alpha", alpha, f"[{ALPHA_MIN:g}, inf)",
+            "α = U0/sqrt(P0/ρs): slower plates are quasi-static, with no resolvable shear band")
     if lam is not None:
         require(math.isfinite(lam) and lam > 0, "lambda", lam, "(0, inf)", "Λ = H/d is a height")
 

@@ -251,3 +251,13 @@ def test_domain_errors(args: tuple, name: str) -> None:
 def test_y_outside_gap() -> None:
     with pytest.raises(DomainError, match="y = 1.5"):
         solve_couette(1.0, 1e-2, 1e-2).velocity([0.5, 1.5])
+
+
+def test_a_plate_too_slow_to_resolve_is_a_domain_error_not_a_solver_crash():
+    """α = 1e-300 made brentq fail to converge (a traceback through the analytic engine);
+    α ≥ ALPHA_MIN is solved, below it the groups are refused by name."""
+    from orchestrator.theory.couette import ALPHA_MIN
+
+    assert solve_couette(10.0, 0.0074, ALPHA_MIN).lambda_c == pytest.approx(2.576e-5, rel=1e-3)
+    with pytest.raises(DomainError, match=r"alpha = 1e-300 is outside \[1e-12, inf\)"):
+        solve_couette(10.0, 0.0074, 1e-300)

@@ -47,7 +47,9 @@ class AnalyticEngine:
             reference = semi_analytic_reference(scene)
             reference.primary  # noqa: B018  (raises when the consistent variant is undefined)
         except DomainError as exc:
-            raise InputError(f"scene outside the semi-analytic domain: {exc}") from None
+            fields = ("geometry.plate_velocity, geometry.pressure" if scene.geometry.flow == "couette"
+                      else "geometry.pressure_gradient, geometry.pressure")
+            raise InputError(f"scene outside the semi-analytic domain ({fields} set the groups): {exc}") from None
         return reference
 
     def run(self, scene: Scene, run: RunDirectory, options: RunOptions) -> dict[str, Any]:

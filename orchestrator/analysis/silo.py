@@ -28,7 +28,10 @@ for every engine:
   ``flow_rate_statistical_inefficiency``, ``flow_rate_ci_decorrelated`` (the CI is batch means
   sized by the correlation time, :mod:`.precision`), ``steady_window_s``, ``steady_window_criterion``,
   ``grains_discharged``, ``n_grains_min``, ``n_grains_max``, ``n_grains_in_silo_min``,
-  ``n_grains_in_silo_max``;
+  ``n_grains_in_silo_max``, and the stationarity and m(t) metrics of :mod:`.batch_discharge`
+  (``flow_rate_stationary``, ``flow_rate_drift_grains_per_s``, ``discharged_mass_slope_kg_per_s``,
+  ``time_to_empty_s``, ...); for a flow that drifts inside its window the steady-Q keys are
+  left out and ``flow_rate_warning`` says why;
 * :func:`particle_metrics` (scene, run, series, t_open, window): ``tables/orifice_packing.csv``,
   ``velocity_profiles.csv``, ``kinematic_b.csv`` and their figures; keys ``snapshots``,
   ``orifice_packing_fraction``, ``orifice_packing_sem``, ``orifice_packing_samples``,
@@ -49,13 +52,14 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.analysis import figures
+from orchestrator.analysis.batch_discharge import flowing_part, steadiness_metrics
 from orchestrator.analysis.precision import discharge_precision
 from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
 from orchestrator.io.rundir import RunDirectory
-from orchestrator.scene import Output, Scene, SiloGeometry
-from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate, hydraulic_diameter
+from orchestrator.scene import SILO_GEOMETRIES, AnySiloGeometry, CylinderSiloGeometry, Output, Scene
+from orchestrator.theory.silo import BEVERLOO_C, BEVERLOO_K, beverloo_flow_rate
 
 #: Columns every engine's flow table has (see the module docstring).
 FLOW_COLUMNS = ("t", "count", "mass", "atoms", "inside")
@@ -72,20 +76,21 @@ PACKING_SLAB = 1.0
 Window = tuple[float, float]
 
 
-def _silo(scene: Scene) -> SiloGeometry:
+def _silo(scene: Scene) -> AnySiloGeometry:
     geo = scene.geometry
-    if not isinstance(geo, SiloGeometry):
+    if not isinstance(geo, SILO_GEOMETRIES):
         raise TypeError(f"a silo analysis needs a silo scene, not geometry.kind = '{geo.kind}'")
     return geo
 
 
-def orifice_bounds(geo: SiloGeometry) -> tuple[float, float, float, float]:
-    """The orifice's footprint.
+def orifice_bounds(geo: AnySiloGeometry) -> tuple[float, float, float, float]:
+    """The orifice's footprint: the rectangle of a box or a wedge's slot, the square inscribed in a
+    circular orifice (the packing slab over it lies wholly above the opening).
 
     Parameters
     ----------
-    geo : SiloGeometry
-        The box silo.
+    geo : SiloGeometry, CylinderSiloGeometry or WedgeHopperGeometry
+        The silo.
 
     Returns
     -------
@@ -93,6 +98,9 @@ def orifice_bounds(geo: SiloGeometry) -> tuple[float, float, float, float]:
         (x0, x1, y0, y1) [m].
     """
     cx, cy = geo.center
+    if isinstance(geo, CylinderSiloGeometry):
+        half = geo.orifice_diameter / (2 * math.sqrt(2))
+        return (cx - half, cx + half, cy - half, cy + half)
     return (cx - geo.orifice_x / 2, cx + geo.orifice_x / 2, cy - geo.orifice_y / 2, cy + geo.orifice_y / 2)
 
 
@@ -135,11 +143,14 @@ def silo_probe(scene: Scene, expected_fill: float, planned_snapshots: float, rad
     """
     geo = _silo(scene)
     d = scene.material.diameter
+    cylinder = isinstance(geo, CylinderSiloGeometry)
     return SiloProbe(
         orifice=orifice_bounds(geo),
         slab_height=PACKING_SLAB * d,
         heights=profile_heights(d, expected_fill),
-        x_grid=np.arange(0.0, geo.width_x + 1e-12, d / 4),
+        # a cylinder's profiles are v_z(r), r from its axis to its wall; a box's and a wedge's v_z(x)
+        x_grid=np.arange(0.0, (geo.diameter / 2 if cylinder else geo.width_x) + 1e-12, d / 4),
+        axis=geo.center if cylinder else None,
         band=d,
         kernel=d / 2,
         packing=scene.wants(Output.ORIFICE_PACKING),
@@ -181,6 +192,7 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
     if missing:
         raise ValueError(f"the flow table has no column {', '.join(missing)} (needs {', '.join(FLOW_COLUMNS)})")
     run.write_table("flow", flow)
+    whole, flow = flow, flowing_part(flow)  # an emptied silo's quiet end is no steady flow
     t, count = flow["t"].to_numpy(), flow["count"].to_numpy()
     precision = discharge_precision(t, count, target)
     window, rate = precision.window, precision.rate
@@ -217,6 +229,7 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
     }
     if math.isfinite(target):
         metrics.update(precision_target=target, precision_target_met=precision.reached)
+    metrics = steadiness_metrics(whole, (window.start, window.end), rate, sample_interval, metrics)
     return metrics, (window.start, window.end)
 
 
@@ -244,8 +257,8 @@ def particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries
     """
     geo = _silo(scene)
     d = scene.material.diameter
-    cx = geo.center[0]
     probe = series.probe
+    cx = 0.0 if probe.axis is not None else geo.center[0]  # v_z(r) peaks at r = 0
     start, end = (t_open + window[0], t_open + window[1]) if window else (-math.inf, math.inf)
     steady = series.window(start, end)
     metrics: dict[str, Any] = {"snapshots": series.snapshots}
@@ -265,7 +278,8 @@ def particle_metrics(scene: Scene, run: RunDirectory, series: SiloSnapshotSeries
     if steady.profiles is not None and steady.snapshots:
         heights, x_grid, profiles = probe.heights, probe.x_grid, steady.profiles
         fit = fit_b_of_z(heights, x_grid, profiles, cx)
-        rows = [{"z": z, "x": x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(x_grid, row)]
+        across = "r" if probe.axis is not None else "x"  # a cylinder's abscissa is the distance from its axis
+        rows = [{"z": z, across: x, "vz": v} for z, row in zip(heights, profiles) for x, v in zip(x_grid, row)]
         run.write_table("velocity_profiles", pd.DataFrame(rows))
         run.write_table("kinematic_b", pd.DataFrame({"z": heights, "b": fit.b, "b_stderr": fit.b_stderr,
                                                      "flux_per_depth": fit.flux}))
@@ -297,10 +311,11 @@ def literature_flow_rate(scene: Scene, packing: float) -> float:
     Returns
     -------
     float
-        Q [grains/s] for the orifice's hydraulic diameter, with C = BEVERLOO_C, k = BEVERLOO_K.
+        Q [grains/s] for the orifice's ``beverloo_diameter`` (a rectangle's hydraulic diameter, a
+        circle's diameter), with C = BEVERLOO_C, k = BEVERLOO_K.
     """
     geo = _silo(scene)
-    return float(beverloo_flow_rate(hydraulic_diameter(geo.orifice_x, geo.orifice_y), scene.material.diameter,
+    return float(beverloo_flow_rate(geo.beverloo_diameter, scene.material.diameter,
                                     BEVERLOO_C, BEVERLOO_K, packing, g=scene.gravity))
 
 

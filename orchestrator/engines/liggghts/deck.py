@@ -28,7 +28,8 @@ from orchestrator.engines.liggghts import geometry as geom
 from orchestrator.engines.liggghts import checkpoint
 from orchestrator.io.atomic import atomic_write_text
 from orchestrator.paths import TEMPLATES
-from orchestrator.scene import CollisionGeometry, Effect, Output, Scene, SiloGeometry, scene_hash
+from orchestrator.scene import (SILO_GEOMETRIES, AnySiloGeometry, CollisionGeometry, CylinderSiloGeometry, Effect,
+                                Output, Scene, SiloGeometry, WedgeHopperGeometry, scene_hash)
 from orchestrator.scene.derived import DemContact, dem_contact
 
 #: Grains are poured in waves, each filling the free space of the fill region up to about this
@@ -235,6 +236,12 @@ class ContactSettings:
     gravity: bool
     integrator: str
     skin: float  # m
+    soft_particles: bool  # a Hertz modulus below LIGGGHTS's SI floor
+    hard_particles: bool  # ... or above its SI ceiling
+
+
+#: Young's moduli LIGGGHTS 3.8.0 accepts in SI units without ``soft_particles`` / ``hard_particles``.
+LIGGGHTS_SOFT_BELOW, LIGGGHTS_HARD_ABOVE = 5e6, 1e9
 
 
 def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSettings:
@@ -243,6 +250,8 @@ def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSe
     friction = scene.has(Effect.FRICTION)
     wall_friction = scene.has(Effect.WALL_FRICTION)
     rolling = scene.has(Effect.ROLLING_FRICTION)
+    hertz = mat.contact_model == "hertz"
+    moduli = (mat.youngs_modulus, mat.grain_wall_youngs_modulus) if hertz else ()
 
     def model(tangential_history: bool) -> str:
         normal = "hertz" if mat.contact_model == "hertz" else "hooke/stiffness"
@@ -266,6 +275,8 @@ def contact_settings(scene: Scene, contact: DemContact, title: str) -> ContactSe
         gravity=scene.has(Effect.GRAVITY),
         integrator="nve/sphere" if scene.has(Effect.ROTATION) else "nve",
         skin=SKIN * mat.diameter,
+        soft_particles=hertz and min(moduli) < LIGGGHTS_SOFT_BELOW,
+        hard_particles=hertz and max(moduli) > LIGGGHTS_HARD_ABOVE,
     )
 
 
@@ -387,11 +398,14 @@ class Seeds:
 class SiloSettings(DeckSettings):
     """Everything ``silo.in.j2`` lays out (SI units; boxes are xlo xhi ylo yhi zlo zhi [m])."""
 
-    geo: SiloGeometry
+    geo: AnySiloGeometry
     levels: geom.SiloLevels
     n_grains: int
     fill_box: tuple[float, ...]
     recycle_box: tuple[float, ...]
+    fill_region: str  # LIGGGHTS region style and arguments of the fill region
+    recycle_region: str  # ... and of the recycling layer
+    fill_seeds: tuple[int, ...]  # one per pouring wave of a silo with a hopper (the fill region above it); else ()
     side_walls: tuple[SideWall, ...]
     seeds: Seeds
     recycle_seeds: tuple[int, ...]  # one per chunk of a cycle
@@ -427,9 +441,21 @@ class SiloSettings(DeckSettings):
     resume: Optional[checkpoint.ResumePoint] = None  # set: the deck resumes the discharge from a checkpoint
 
 
-def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
-    """The plane walls of the non-periodic sides."""
+#: The deck's title line for each silo shape.
+SILO_TITLES = {"silo": "box silo discharge", "silo_cylinder": "cylindrical silo discharge",
+               "hopper_wedge": "wedge hopper discharge"}
+
+
+def silo_side_walls(geo: AnySiloGeometry) -> tuple[SideWall, ...]:
+    """The plane walls of the non-periodic sides (a wedge's front and back; a cylinder has none:
+    its wall is the container mesh)."""
     walls: list[SideWall] = []
+    if isinstance(geo, CylinderSiloGeometry):
+        return ()
+    if isinstance(geo, WedgeHopperGeometry):
+        if geo.periodic_y:
+            return ()
+        return (SideWall("wall_y0", "yplane", 0.0, geo.width_x), SideWall("wall_y1", "yplane", geo.width_y, geo.width_x))
     if not geo.periodic_x:
         walls += [SideWall("wall_x0", "xplane", 0.0, geo.width_y), SideWall("wall_x1", "xplane", geo.width_x, geo.width_y)]
     if not geo.periodic_y:
@@ -440,7 +466,7 @@ def silo_side_walls(geo: SiloGeometry) -> tuple[SideWall, ...]:
 def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     """Settings of the silo: fill, settle, open, discharge with optional recycling."""
     geo = scene.geometry
-    assert isinstance(geo, SiloGeometry)
+    assert isinstance(geo, SILO_GEOMETRIES)
     contact = dem_contact(scene)
     d = scene.material.diameter
     r = d / 2
@@ -457,9 +483,6 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     discharge_steps = n_chunks * chunk_steps
     interval = scene.numerics.output_interval or scene.numerics.duration / DEFAULT_SNAPSHOTS
     x0, x1, y0, y1 = orifice_bounds(geo)
-    # lateral limits of insertion regions: grains entirely inside the walls (not needed if periodic)
-    xlo, xhi = (0.0, geo.width_x) if geo.periodic_x else (r, geo.width_x - r)
-    ylo, yhi = (0.0, geo.width_y) if geo.periodic_y else (r, geo.width_y - r)
     columns = tuple(dump_columns(scene))
     dump_region: Optional[tuple[float, ...]]
     if scene.wants(Output.PARTICLES_VTK):
@@ -470,22 +493,30 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
         dump_region = (x0 - r, x1 + r, y0 - r, y1 + r, -r, PACKING_SLAB * d + r)
     side_walls = silo_side_walls(geo)
     janssen_steps = max(JANSSEN_SNAPSHOTS, round(JANSSEN_TIME / dt))
-    seeds = primes_from(seed_start(scene.seed), 3 + (cycle_chunks if recycling else 0))
+    recycle_seeds = cycle_chunks if recycling else 0
+    poured_by_waves = geo.hopper_top > 0  # the fill region above a hopper does not see its grains
+    seeds = primes_from(seed_start(scene.seed), 3 + recycle_seeds + (MAX_WAVES if poured_by_waves else 0))
     return SiloSettings(
-        common=contact_settings(scene, contact, "box silo discharge"),
+        common=contact_settings(scene, contact, SILO_TITLES[geo.kind]),
         geo=geo,
         boundary=f"{'p' if geo.periodic_x else 'f'} {'p' if geo.periodic_y else 'f'} f",
         processors=geom.processor_grid(np_, geo.width_x, geo.width_y),
-        domain=(0.0, geo.width_x, 0.0, geo.width_y, levels.domain_bottom, geo.height),
+        domain=silo_domain(geo, d, levels.domain_bottom),
         levels=levels,
         n_grains=n_grains,
         # the fill region counts grains by their centres: it must hold those resting on the
         # floor and walls (centre slightly closer than r), so it spans the whole box
         fill_box=(0.0, geo.width_x, 0.0, geo.width_y, 0.0, levels.fill_top),
-        recycle_box=(xlo, xhi, ylo, yhi, levels.recycle_bottom, levels.recycle_top),
+        # the whole width: `all_in yes` keeps inserted grains inside the walls, and count(all, recycle)
+        # must see the grains touching a wall (centre a little closer than r). A region narrowed by r
+        # on each side left LIGGGHTS no volume to insert into in a thin cell 1.2 d deep.
+        recycle_box=(0.0, geo.width_x, 0.0, geo.width_y, levels.recycle_bottom, levels.recycle_top),
+        fill_region=region_arguments(geo, d, geo.hopper_top, levels.fill_top),
+        recycle_region=region_arguments(geo, d, levels.recycle_bottom, levels.recycle_top),
+        fill_seeds=tuple(seeds[3 + recycle_seeds:]),
         side_walls=side_walls,
         seeds=Seeds(*seeds[:3]),
-        recycle_seeds=tuple(seeds[3:]),
+        recycle_seeds=tuple(seeds[3:3 + recycle_seeds]),
         seed_cycles=seed_cycles,
         wave_steps=wave_steps(scene, levels, dt),
         max_waves=MAX_WAVES,
@@ -518,6 +549,29 @@ def silo_settings(scene: Scene, np_: int = 1) -> SiloSettings:
     )
 
 
+def silo_domain(geo: AnySiloGeometry, d: float, bottom: float) -> tuple[float, ...]:
+    """The simulation box [m]: the box silo's own walls bound it; a mesh-walled shape gets a margin
+    of d beyond its walls and top (non-periodic sides), since LIGGGHTS deletes the mesh elements
+    with a node outside the box and the single-precision vertices of a revolved wall may lie a
+    rounding outside it ("Not all nodes of fix mesh inside simulation box")."""
+    if isinstance(geo, SiloGeometry):
+        return (0.0, geo.width_x, 0.0, geo.width_y, bottom, geo.height)
+    mx = 0.0 if geo.periodic_x else d
+    my = 0.0 if geo.periodic_y else d
+    return (-mx, geo.width_x + mx, -my, geo.width_y + my, bottom, geo.height + d)
+
+
+def region_arguments(geo: AnySiloGeometry, d: float, z_low: float, z_high: float) -> str:
+    """The LIGGGHTS region (style and arguments) of the silo's whole cross-section between two heights
+    [m]: a block for the box and the wedge (above its hopper), a cylinder inscribed in the polygonal
+    wall of a cylindrical silo (so a grain inserted ``all_in`` never crosses the wall)."""
+    if isinstance(geo, CylinderSiloGeometry):
+        cx, cy = geo.center
+        radius = geom.inscribed_radius(geo.diameter / 2.0, geom.circle_segments(geo.diameter, d))
+        return f"cylinder z {g(cx)} {g(cy)} {g(radius)} {g(z_low)} {g(z_high)}"
+    return "block " + " ".join(g(v) for v in (0.0, geo.width_x, 0.0, geo.width_y, z_low, z_high))
+
+
 def template_context(settings: DeckSettings) -> dict[str, Any]:
     """The Jinja context of ``settings``: its fields and those of its contact settings, by name."""
     def shallow(obj: Any) -> dict[str, Any]:
@@ -546,6 +600,8 @@ def build_deck(scene: Scene, np_: int = 1, resume: Optional[checkpoint.ResumePoi
         files["seeds.txt"] = "\n".join(str(p) for p in silo.recycle_seeds) + "\n"
         if resume is not None and resume.seed_file == checkpoint.RESUME_SEEDS_FILE:  # the rest of the cycle
             files[checkpoint.RESUME_SEEDS_FILE] = "\n".join(str(p) for p in silo.recycle_seeds[resume.chunk - 1:]) + "\n"
+    if silo.fill_seeds:
+        files["fill_seeds.txt"] = "\n".join(str(p) for p in silo.fill_seeds) + "\n"
     if silo.stop_file:
         files[silo.stop_file] = STOP_FILE_IDLE
     geo = silo.geo

@@ -28,14 +28,12 @@ from orchestrator.engines.liggghts.early_stop import PrecisionWatch
 from orchestrator.engines.liggghts.runner import liggghts_command, run_liggghts
 from orchestrator.errors import InputError
 from orchestrator.io.rundir import RunDirectory
-from orchestrator.scene import CollisionGeometry, Output, Scene, SiloGeometry
+from orchestrator.scene import SILO_GEOMETRIES, AnySiloGeometry, CollisionGeometry, Output, Scene, SiloGeometry
 from orchestrator.scene.derived import derived_summary
 
 #: the analysis stack, imported while LIGGGHTS runs (about 1 s of imports off the critical path)
 RESULTS_MODULE = "orchestrator.engines.liggghts.results"
 
-#: LIGGGHTS refuses softer Hertz materials (SI units; see gran_model_hertz).
-HERTZ_MIN_YOUNGS_MODULUS = 5e6
 #: Densest packing a pour can reach in the box (above it the grains do not fit).
 MAX_FILL_PACKING = 0.55
 
@@ -50,23 +48,18 @@ class LiggghtsEngine:
         """Refuse what LIGGGHTS would refuse or what cannot work, before anything runs."""
         liggghts_command("in.liggghts", 1, "log.liggghts")  # MissingDependencyError if absent
         geo = scene.geometry
-        if not isinstance(geo, (SiloGeometry, CollisionGeometry)):
-            raise InputError(f"geometry.kind = '{geo.kind}': the liggghts engine runs silo and collision")
-        mat = scene.material
-        if mat.contact_model == "hertz" and mat.youngs_modulus < HERTZ_MIN_YOUNGS_MODULUS:
-            raise InputError(
-                f"material.youngs_modulus = {mat.youngs_modulus:g} Pa: LIGGGHTS hertz needs "
-                f"> {HERTZ_MIN_YOUNGS_MODULUS:g} Pa"
-            )
-        if isinstance(geo, SiloGeometry):
+        if not isinstance(geo, (*SILO_GEOMETRIES, CollisionGeometry)):
+            raise InputError(f"geometry.kind = '{geo.kind}': the liggghts engine runs silo, silo_cylinder, "
+                             "hopper_wedge and collision")
+        if isinstance(geo, SILO_GEOMETRIES):
             self._check_silo(scene, geo)
         limits.check_limits(scene)  # 32-bit step counts, neighbour bins
 
     @staticmethod
-    def _check_silo(scene: Scene, geo: SiloGeometry) -> None:
+    def _check_silo(scene: Scene, geo: AnySiloGeometry) -> None:
         d = scene.material.diameter
         n = geom.expected_grain_count(geo, d, FILL_PACKING)
-        packing = n * math.pi * d**3 / 6 / (geo.width_x * geo.width_y * (geo.height - d))
+        packing = n * math.pi * d**3 / 6 / geo.volume_below(geo.height - d)
         if packing > MAX_FILL_PACKING:
             field = "n_grains" if geo.n_grains is not None else "fill_height"
             raise InputError(
@@ -96,6 +89,10 @@ class LiggghtsEngine:
         paths = deck.write(folder)
         if isinstance(scene.geometry, SiloGeometry):
             paths += list(geom.write_silo_meshes(scene.geometry, scene.material.diameter, folder).values())
+        elif isinstance(scene.geometry, SILO_GEOMETRIES):
+            from orchestrator.engines.liggghts.shapes import write_shape_meshes  # pyvista: imported when used
+
+            paths += list(write_shape_meshes(scene.geometry, scene.material.diameter, folder).values())
         return deck, paths
 
     # ------------------------------------------------------------------------------ run
@@ -161,7 +158,7 @@ class LiggghtsEngine:
 
 def _resume_point(scene: Scene, run: RunDirectory, np_: int) -> Optional[checkpoint.ResumePoint]:
     """Where the interrupted discharge of ``run`` continues, if it wrote a checkpoint."""
-    if not isinstance(scene.geometry, SiloGeometry):
+    if not isinstance(scene.geometry, SILO_GEOMETRIES):
         return None
     last = checkpoint.last_checkpoint(run.work)
     if last is None or not (run.logs / "liggghts.screen").exists():

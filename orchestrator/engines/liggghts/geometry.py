@@ -22,6 +22,21 @@ from orchestrator.io.atomic import atomic_write_text
 from orchestrator.scene import SiloGeometry
 
 
+#: Circles are polygons of sides about a grain long, at least MIN_CIRCLE_SEGMENTS of them.
+MIN_CIRCLE_SEGMENTS = 48
+
+
+def circle_segments(diameter: float, d: float) -> int:
+    """Sides of the polygon standing for a circle of ``diameter`` [m] (grains of diameter d [m])."""
+    return max(MIN_CIRCLE_SEGMENTS, math.ceil(math.pi * diameter / d))
+
+
+def inscribed_radius(radius: float, segments: int) -> float:
+    """Radius of the circle inscribed in the regular polygon of ``segments`` sides around ``radius`` [m]:
+    a grain inside it never crosses the polygonal wall."""
+    return radius * math.cos(math.pi / segments)
+
+
 def rectangle_grid_triangles(xs: NDArray[np.float64], ys: NDArray[np.float64], z: float,
                              holes: frozenset[tuple[int, int]] = frozenset()) -> NDArray[np.float64]:
     """Triangles (n, 3, 3) tiling the grid cells of break points ``xs`` × ``ys`` at height z [m],

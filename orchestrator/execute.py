@@ -56,14 +56,21 @@ class RunTerminated(GrainflowError):
 
 
 @contextlib.contextmanager
-def stop_signals_raise() -> Iterator[None]:
+def stop_signals_raise(received: Optional[list[int]] = None) -> Iterator[None]:
     """While inside, :data:`STOP_SIGNALS` raise :class:`RunTerminated` (in the main thread; Python
-    delivers signals to no other, so elsewhere this does nothing), unless the caller ignores them."""
+    delivers signals to no other, so elsewhere this does nothing), unless the caller ignores them.
+
+    The signal numbers are also appended to ``received``: code that catches every exception (a
+    template compiler, a library's retry loop) may turn the RunTerminated into another one on its
+    way up, and the caller must still know that grainflow was asked to stop.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum: int, frame: Any) -> None:
+        if received is not None:
+            received.append(signum)
         raise RunTerminated(signum)
 
     # a signal the caller ignores stays ignored: under nohup a closed terminal must not stop the run
@@ -180,18 +187,24 @@ def _run_locked(
         run.write_manifest(manifest)
         try_record(run.path)
 
+    received: list[int] = []
     try:
-        with run.heartbeat(), stop_signals_raise():
+        with run.heartbeat(), stop_signals_raise(received):
             metrics = engine.run(scene, run, options)
-    except GrainflowError as exc:  # RunTerminated included
-        finish(STATUS_FAILED, str(exc))
-        raise
+    except Exception as exc:
+        if received and not isinstance(exc, RunTerminated):
+            # the RunTerminated was turned into another exception on its way up (Jinja's compiler
+            # does that): grainflow was still asked to stop, and a study must stop too
+            exc = RunTerminated(received[0])
+        if isinstance(exc, GrainflowError):  # RunTerminated included
+            finish(STATUS_FAILED, str(exc))
+            raise exc
+        # an engine bug: record it, then let it surface
+        finish(STATUS_FAILED, "".join(traceback.format_exception(exc)))
+        raise SolverError(f"engine '{scene.engine}' crashed: {type(exc).__name__}: {exc}") from exc
     except KeyboardInterrupt:
         finish(STATUS_FAILED, "interrupted by the user")
         raise
-    except Exception as exc:  # an engine bug: record it, then let it surface
-        finish(STATUS_FAILED, "".join(traceback.format_exception(exc)))
-        raise SolverError(f"engine '{scene.engine}' crashed: {type(exc).__name__}: {exc}") from exc
     if "resumed_from" in metrics:  # the engine continued the interrupted attempt from a checkpoint
         manifest["resumed_from"] = metrics["resumed_from"]
     metrics, non_finite = null_non_finite(metrics)

@@ -167,11 +167,19 @@ def run_one(scene: Scene, results_root: str, np: int, point: dict[str, Any], ret
         The point, the metrics, ``status``, ``run_dir``, ``cached`` and ``attempts``; a failed run
         has status ``failed``, the first line of its error and ``failure`` = ``transient`` or
         ``deterministic`` (a solver failure never raises here).
+
+    Raises
+    ------
+    RunTerminated
+        When grainflow receives SIGTERM or SIGHUP during the run: the whole study stops (a user
+        or a batch scheduler asked it to), with the runs done so far recorded.
     """
     row: dict[str, Any] = {**point}
     for attempt in range(1, retries + 2):
         try:
             result = execute(scene, results_root, RunOptions(np=np))
+        except RunTerminated:
+            raise  # grainflow itself was asked to stop: the study stops, it does not go on to the next run
         except GrainflowError as exc:
             transient = is_transient(exc)
             row.update(status="failed", error=str(exc).splitlines()[0], run_dir=None, attempts=attempt,

@@ -258,3 +258,39 @@ def test_sigterm_or_sighup_records_the_run_as_failed_and_stops_liggghts(tmp_path
     assert "Step" in (run.path / "logs" / "liggghts.screen").read_text()  # the part that ran is kept
     assert f"terminated by {signal.Signals(stop).name}" in (tmp_path / "grainflow.stderr").read_text()
     assert not (run.path / "metrics.json").exists()
+
+
+@requires_liggghts
+def test_sigterm_stops_a_study_not_only_its_current_run(tmp_path):
+    """A SIGTERM used to fail the run in progress and let the study go on to the next one (a
+    kill had to be repeated once per run). Now the study stops, with exit 128 + SIGTERM."""
+    import os
+    import subprocess
+    import sys
+
+    from orchestrator.paths import PROJECT_ROOT
+
+    study = tmp_path / "two_silos.toml"
+    study.write_text(f"""name = "two_silos"
+scene = "{PROJECT_ROOT / 'workflows' / 'scenes' / 'silo_small.toml'}"
+[sweep]
+seed = [1, 2]
+""")
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
+    with open(tmp_path / "grainflow.stderr", "w") as stderr:
+        grainflow = subprocess.Popen([sys.executable, "-m", "orchestrator.cli.main", "study", str(study),
+                                      "--out", str(tmp_path)], stdout=subprocess.DEVNULL, stderr=stderr,
+                                     env=env, cwd=tmp_path)
+    try:
+        first_run = RunDirectory(tmp_path, scene("silo_small", "seed=1"))
+        _wait_for_screen(first_run.path / "logs" / "liggghts.screen", "Step")  # the solver, not a version probe
+        first = _liggghts_child(grainflow.pid)
+        os.kill(grainflow.pid, signal.SIGTERM)
+        assert grainflow.wait(timeout=30) == 128 + signal.SIGTERM
+        assert _gone_within(first, 2.0)
+    finally:
+        if grainflow.poll() is None:
+            grainflow.kill()
+    started = [p for p in tmp_path.iterdir() if p.name.startswith("silo_small-")]
+    assert len(started) == 1  # the second run never started
+    assert _manifest(started[0])["status"] == "failed"

@@ -49,19 +49,22 @@ _DIMENSIONLESS = (
     "janssen_floor_load_fraction janssen_wall_load_fraction janssen_load_balance "
     "janssen_wall_friction_mobilised janssen_K janssen_mu_wall_implied "
     # run-length control: the relative 95 % interval aimed at and the one the stop was decided on
-    "precision_target stop_decision_relative_ci95"
+    "precision_target stop_decision_relative_ci95 "
+    # stationarity of the discharge: the drift of Q over the window, relative to Q
+    "flow_rate_drift_relative"
 )
 _COUNTS = (
     "cells cells_x cells_y dofs element_degree newton_iterations picard_iterations mpi_processes np "
     "time_steps grains_poured grains_discharged grains_owed_at_end n_grains_max n_grains_min "
     "n_grains_in_silo_max n_grains_in_silo_min snapshots profile_snapshots overlap_snapshots "
     "orifice_packing_samples janssen_snapshots steps_planned dangerous_builds liggghts_warnings "
-    "flow_rate_batches"
+    "flow_rate_batches grains_left_in_silo"
 )
 _TEXT = "engine flow formulation regularisation contact target rheology stress_divergence " \
-        "initial_placement janssen_fit_error thesis_undefined stop_reason"
+        "initial_placement janssen_fit_error thesis_undefined stop_reason flow_rate_warning " \
+        "discharged_slope_window_rule non_finite_metrics resumed_from"
 _FLAGS = "converged delta_reached stalled_at_roundoff inertia flows_consistent flows_thesis " \
-         "stopped_early precision_target_met flows"
+         "stopped_early precision_target_met flows flow_rate_ci_decorrelated flow_rate_stationary emptied"
 
 #: metrics whose names do not end in their unit
 METRIC_UNITS: dict[str, str] = {
@@ -76,8 +79,9 @@ METRIC_UNITS: dict[str, str] = {
     "inflow_ramp_time": "s",
     "impact_velocity": "m/s",
     "flow_rate_ci95": "grains/s",
-    "flow_rate_ci_decorrelated": "grains/s",
     "flow_rate_beverloo_literature": "grains/s",
+    "flow_rate_drift_ci95": "grains/s",
+    "flow_rate_slope_grains_per_s2": "grains/s²",
     "contact_time_measured": "s",
     "contact_time_requested": "s",
     "particle_steps_per_second": "1/s",

@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.engines.liggghts.runner import child_environment, liggghts_command
+from orchestrator.engines.launch import child_environment
+from orchestrator.engines.liggghts.runner import liggghts_command
 from orchestrator.engines.native.silo import silo_system
 from orchestrator.engines.native.system import DemSystem
 from orchestrator.execute import execute

@@ -30,7 +30,7 @@ def test_csv_and_json_numbers_are_the_shortest_text_that_reads_back():
     cells = text.splitlines()[1:]
     assert cells[:2] == ["0.6", "0.30000000000000004"]
     assert [float(c) for c in cells] == values
-    assert all(c == repr(v) for c, v in zip(cells, values))
+    assert all(c == repr(float(v)) for c, v in zip(cells, values))  # float(): numpy 2 reprs np.float64(...)
     assert to_json({"phi": 0.6}) == '{\n  "phi": 0.6\n}\n'
 
 

@@ -53,7 +53,7 @@ import pandas as pd
 
 from orchestrator.analysis import figures
 from orchestrator.analysis.batch_discharge import flowing_part, steadiness_metrics
-from orchestrator.analysis.precision import discharge_precision
+from orchestrator.analysis.precision import batch_means, discharge_precision, sampled_rates
 from orchestrator.analysis.packing import time_average
 from orchestrator.analysis.profiles import fit_b_of_z, peak_position
 from orchestrator.analysis.silo_snapshots import SiloProbe, SiloSnapshotSeries
@@ -199,7 +199,8 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
     if rate is None:
         raise ValueError(f"the steady window [{window.start:g}, {window.end:g}] s holds too few flow "
                          "samples for a confidence interval")
-    mass_rate = discharge_precision(t, flow["mass"].to_numpy()).rate
+    # the mass rate over the count's steady window (a second MSER on the mass would pick its own)
+    mass_rate = batch_means(sampled_rates(t, flow["mass"].to_numpy(), window.start, window.end))
     run.write_table("flow_rate_blocks", pd.DataFrame({"block": range(rate.batches),
                                                       "rate_grains_per_s": rate.batch_means}))
     steady = (t >= window.start) & (t <= window.end)
@@ -212,8 +213,8 @@ def flow_metrics(run: RunDirectory, flow: pd.DataFrame,
         "flow_rate_grains_per_s": rate.mean,
         "flow_rate_ci95": rate.ci95,
         "flow_rate_relative_ci95": rate.relative_ci95,
-        "flow_rate_kg_per_s": mass_rate.mean if mass_rate else math.nan,
-        "flow_rate_kg_per_s_ci95": mass_rate.ci95 if mass_rate else math.nan,
+        "flow_rate_kg_per_s": mass_rate.mean,
+        "flow_rate_kg_per_s_ci95": mass_rate.ci95,
         "flow_rate_block_length_s": rate.batch_size * sample_interval,
         "flow_rate_batches": rate.batches,
         # samples per independent sample; batches span ≥ 10 of them when the CI is decorrelated
